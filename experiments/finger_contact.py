@@ -13,7 +13,6 @@ import dataclasses
 import time
 from pathlib import Path
 
-import numpy as np
 from joblib import Parallel, delayed
 from tqdm import tqdm
 
@@ -22,8 +21,9 @@ from contactkit.common.scenario import load_scenario, scenario_to_dict
 from contactkit.estimators.finger_geometry import shadow_finger_geometry
 from contactkit.experiments.finger_dataset import save_collisions
 from contactkit.experiments.finger_demos import run_finger_demos
-from contactkit.experiments.finger_evaluation import (MethodOutput, histogram, localisation_error_mm,
-                                                     location_links, table6_metrics)
+from contactkit.experiments.finger_evaluation import (MethodOutput, histogram, link_rates_vs_truth,
+                                                     localisation_error_mm, location_links,
+                                                     table6_metrics)
 from contactkit.experiments.finger_locations import (design_bins, design_contact_locations)
 from contactkit.estimators.model_based import shadow_finger_model_based
 from contactkit.experiments.finger_methods import METHODS, MethodContext, train_classifiers
@@ -141,12 +141,7 @@ def evaluate(records, ctx: MethodContext, methods=None) -> dict:
         errors = [localisation_error_mm(o, r) for o, r in zip(outputs, test)]
         metrics = table6_metrics(locations, outputs, ctx.bins, links,
                                  errors if any(o.point_W is not None for o in outputs) else None)
-        # Beyond Table 6: the named link against the ground-truth link at the end of the push (the
-        # contact may have slid off the tested location's link).
-        judged = [(o.link, r.true_link) for o, r in zip(outputs, test)
-                  if o.bin is not None and r.true_link is not None and r.true_link >= 1]
-        metrics["link_rate_vs_truth"] = (100.0 * float(np.mean([a == b for a, b in judged]))
-                                         if judged else None)
+        metrics.update(link_rates_vs_truth(outputs, test))  # beyond Table 6
         results[key] = {"name": name, "given_link": given_link, "metrics": metrics,
                         "histogram": histogram(locations, outputs, ctx.bins.count)}
     return results

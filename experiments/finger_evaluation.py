@@ -13,7 +13,9 @@ link it names, and a point where it gives one. Tables 3-5 are histograms: rows a
 - indeterminate rate: the fraction of trials without a classification,
 
 all in percent; plus the median localisation error (mm) between a method's point and the
-ground-truth contact point at the instant it describes, where the method outputs a point.
+ground-truth contact point at the instant it describes, where the method outputs a point, and the
+link named against the ground-truth link at the end of the push, overall and away from the knuckles
+(where the capsules of two phalanges meet and either link explains the displacements).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import dataclasses
 import numpy as np
 
 from contactkit.experiments.finger_locations import ContactBins, ContactLocation
+from contactkit.models import shadow_finger
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,6 +81,29 @@ def localisation_error_mm(output: MethodOutput, record) -> float:
         return float("nan")
     truth = record.true_point_W_trajectory[output.sample]
     return float(np.linalg.norm(output.point_W[:2] - truth[:2]) * 1000.0)
+
+
+def on_knuckle(link: int, distance: float) -> bool:
+    """Whether a contact `distance` (m) along phalanx `link` (1-3) from its joint lies within one
+    phalanx radius of either of its joints: the end caps, where two phalanges' capsules meet."""
+    radius = shadow_finger.PHALANX_RADIUS
+    return bool(distance < radius or distance > shadow_finger.LINK_LENGTHS[link] - radius)
+
+
+def link_rates_vs_truth(outputs: list[MethodOutput], records) -> dict:
+    """Percent of determinate outputs naming the ground-truth link at the end of the push (the
+    contact may have slid off the tested location's link), over all of them and over those whose
+    true contact is off the knuckles; None where nothing was judged."""
+    judged = [(o.link == r.true_link, on_knuckle(r.true_link, r.true_distance))
+              for o, r in zip(outputs, records)
+              if o.bin is not None and r.true_link is not None and r.true_link >= 1]
+
+    def rate(hits):
+        return 100.0 * float(np.mean(hits)) if hits else None
+
+    return {"link_rate_vs_truth": rate([hit for hit, _ in judged]),
+            "link_rate_vs_truth_off_knuckle": rate([hit for hit, knuckle in judged if not knuckle]),
+            "knuckle_share": rate([knuckle for _, knuckle in judged])}
 
 
 def location_links(locations: list[ContactLocation]) -> dict[int, int]:

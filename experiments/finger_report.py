@@ -18,8 +18,8 @@ def _fmt(x, digits=1):
 
 
 def table6_markdown(results: dict) -> str:
-    lines = ["| Method | Exact rate | Avg. precision | Link rate | Left/right | Indeterminate | Median error (mm) | Link vs truth | Paper (printed Table 6) | Paper (recomputed from Tables 3-5) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| Method | Exact rate | Avg. precision | Link rate | Left/right | Indeterminate | Median error (mm) | Link vs truth | Link vs truth off knuckles | Paper (printed Table 6) | Paper (recomputed from Tables 3-5) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, value in results.items():
         m = value["metrics"]
         paper = TABLE_6.get(key)
@@ -28,7 +28,8 @@ def table6_markdown(results: dict) -> str:
         recomputed_text = (f"{recomputed['exact_rate']:.1f} / {recomputed['average_precision']:.1f} / "
                            f"– / – / {recomputed['indeterminate_rate']:.1f}") if recomputed else "–"
         lines.append(f"| {value['name']} (`{key}`) | " + " | ".join(_fmt(m[c]) for c in _COLUMNS)
-                     + f" | {_fmt(m['median_error_mm'])} | {_fmt(m.get('link_rate_vs_truth'))} | {paper_text} | {recomputed_text} |")
+                     + f" | {_fmt(m['median_error_mm'])} | {_fmt(m.get('link_rate_vs_truth'))} | "
+                     f"{_fmt(m.get('link_rate_vs_truth_off_knuckle'))} | {paper_text} | {recomputed_text} |")
     return "\n".join(lines)
 
 
@@ -174,9 +175,12 @@ def differences(results: dict, slid: float, gauge) -> str:
         parts.append(
             f"Our model-based estimator, given neither the link nor training data, locates the contact to "
             f"{_fmt(get('model_based', 'median_error_mm'))} mm (median) and names the link in contact "
-            f"{_fmt(get('model_based', 'link_rate_vs_truth'))} % of the time; most of its link errors are "
-            "contacts on a knuckle, where the capsules of two phalanges meet and the force is almost "
-            "radial to the joint, so the two links explain the displacements equally well.")
+            f"{_fmt(get('model_based', 'link_rate_vs_truth'))} % of the time. "
+            f"{_fmt(get('model_based', 'knuckle_share'))} % of the true contacts end on a knuckle (within "
+            "one phalanx radius of a joint), where the capsules of two phalanges meet and the force is "
+            "almost radial to the joint, so that both links explain the displacements; away from the "
+            f"knuckles the link is right {_fmt(get('model_based', 'link_rate_vs_truth_off_knuckle'))} % "
+            "of the time.")
     parts.append(
         f"Our identified stiffness spreads {', '.join(f'{x:.2f}' for x in spread)} times Table 2's spread "
         "(wrist, MFJ3, MFJ2, MFJ1): encoder noise, gauge accuracy and hand-held placement errors are our "

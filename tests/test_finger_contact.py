@@ -8,7 +8,10 @@ import pytest
 
 from contactkit.estimators.finger_geometry import shadow_finger_geometry
 from contactkit.experiments.cli import main
-from contactkit.experiments.finger_evaluation import MethodOutput, table6_metrics
+from types import SimpleNamespace
+
+from contactkit.experiments.finger_evaluation import (MethodOutput, link_rates_vs_truth, on_knuckle,
+                                                     table6_metrics)
 from contactkit.experiments.finger_locations import design_bins, design_contact_locations
 from contactkit.experiments.paper000_tables import TABLE_3_CLOSED_FORM, TABLE_6, rates_from_histogram
 from contactkit.models import shadow_finger
@@ -39,6 +42,19 @@ def test_scoring_reproduces_the_papers_table_6_from_its_table_3():
     assert metrics["exact_rate"] == pytest.approx(paper[0], abs=0.01)
     assert metrics["average_precision"] == pytest.approx(paper[1], abs=0.01)
     assert metrics["indeterminate_rate"] == pytest.approx(paper[4], abs=0.01)
+
+
+def test_link_rates_against_truth_split_the_knuckles_off():
+    radius, mf2 = shadow_finger.PHALANX_RADIUS, shadow_finger.LINK_LENGTHS[2]
+    assert on_knuckle(2, radius / 2) and on_knuckle(2, mf2 - radius / 2) and not on_knuckle(2, mf2 / 2)
+    truth = [SimpleNamespace(true_link=2, true_distance=d) for d in (mf2 / 2, mf2 / 2, 0.0, mf2)]
+    truth.append(SimpleNamespace(true_link=None, true_distance=float("nan")))  # no contact: not judged
+    named = [MethodOutput(5, 2), MethodOutput(6, 1), MethodOutput(5, 2), MethodOutput(5, 3),
+             MethodOutput(5, 2)]
+    rates = link_rates_vs_truth(named, truth)
+    assert rates == {"link_rate_vs_truth": 50.0, "link_rate_vs_truth_off_knuckle": 50.0,
+                     "knuckle_share": 50.0}
+    assert link_rates_vs_truth([MethodOutput(None, None)], truth[:1])["link_rate_vs_truth"] is None
 
 
 def test_too_few_training_collisions_are_refused(tmp_path):
@@ -79,6 +95,7 @@ def test_full_reproduction(tmp_path):
     assert metrics["timing"]["collisions"] == 10 * (20 + 50) + 20
     assert metrics["model_based"]["median_error_mm"] < 3.0
     assert metrics["model_based"]["link_rate_vs_truth"] > 85.0
+    assert metrics["model_based"]["link_rate_vs_truth_off_knuckle"] > 93.0  # measured 96.2, seed 0
     best_empirical = max(metrics[f"empirical_{m}"]["exact_rate"]
                          for m in ("manhattan", "euclidean_squared", "mahalanobis", "cosine"))
     assert best_empirical > metrics["closed_form_given_link"]["exact_rate"]
