@@ -11,6 +11,8 @@ import io
 import json
 import os
 import tempfile
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -91,11 +93,17 @@ def load_dataset(path, *, schema: str, version: int) -> tuple[dict[str, np.ndarr
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
-    except (OSError, ValueError) as err:
+    # A truncated or damaged .npz fails in the zip reader or the inflater, not only in numpy.
+    except (OSError, ValueError, zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError) as err:
         raise DatasetError(f"{path}: not a readable dataset ({err})") from err
     if "__header__" not in arrays:
         raise DatasetError(f"{path}: no header; not written by contactkit")
-    header = json.loads(arrays.pop("__header__").tobytes().decode())
+    try:
+        header = json.loads(arrays.pop("__header__").tobytes().decode())
+    except ValueError as err:  # JSONDecodeError and UnicodeDecodeError
+        raise DatasetError(f"{path}: unreadable header ({err})") from err
+    if not isinstance(header, dict):
+        raise DatasetError(f"{path}: header {header!r}, expected a JSON object")
     if header.get("schema") != schema:
         raise DatasetError(f"{path}: schema {header.get('schema')!r}, expected {schema!r}")
     if header.get("version") != version:

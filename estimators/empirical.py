@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-import zipfile
-import zlib
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -225,11 +223,7 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
     @classmethod
     def load(cls, path) -> "NearestMeanContactClassifier":
         """A fitted classifier from a file written by `save`; raises DatasetError if it is not one."""
-        try:
-            arrays, header = load_dataset(path, schema=_SCHEMA, version=_VERSION)
-        except (zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError) as err:
-            # load_dataset lets the zip and deflate errors of a damaged file through.
-            raise DatasetError(f"{path}: not a readable dataset ({err})") from err
+        arrays, header = load_dataset(path, schema=_SCHEMA, version=_VERSION)
         params = header.get("scenario")
         if not isinstance(params, dict) or set(params) != {"metric", "regularization"}:
             raise DatasetError(f"{path}: parameters {params!r}, expected metric and regularization")

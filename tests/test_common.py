@@ -56,6 +56,24 @@ def test_dataset_round_trip_and_validation(tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
+def test_damaged_dataset_raises_dataset_error(tmp_path):
+    """Every truncation and a flip of every byte either loads the same data or says the file is
+    not a dataset: never another exception, never wrong data."""
+    path = tmp_path / "d.npz"
+    x = np.linspace(0.0, 1.0, 50)
+    save_dataset(path, {"x": x}, schema="demo", version=1, scenario={}, seed=0)
+    good = path.read_bytes()
+    damaged = [good[:n] for n in range(0, len(good), 7)]
+    damaged += [good[:i] + bytes([good[i] ^ 0xFF]) + good[i + 1:] for i in range(len(good))]
+    for data in damaged:
+        path.write_bytes(data)
+        try:
+            arrays, _ = load_dataset(path, schema="demo", version=1)
+        except DatasetError:
+            continue
+        np.testing.assert_array_equal(arrays["x"], x)
+
+
 def test_atomic_write_leaves_no_partial_file(tmp_path):
     path = tmp_path / "m.json"
     write_json_atomic(path, {"a": np.float64(1.5), "b": np.arange(2)})
