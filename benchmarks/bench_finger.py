@@ -69,25 +69,30 @@ def estimator_costs(figures):
     figures["stiffness_chain_update_in_diagram_us"] = 1e6 * (time.perf_counter() - started) / (seconds * rate)
 
 
-def _update_cost_in_diagram(make_system, q_path, pose_path, rate, seconds=4.0):
-    """(mean, max) µs per update of an estimator LeafSystem fed a recorded collision (inputs
-    changed every update, so each update does its real work), inside a Simulator."""
-    system = make_system()
-    context = system.CreateDefaultContext()
-    simulator = Simulator(system, context)
-    q_port = system.GetInputPort("joint_positions_measured")
-    pose_port = system.GetInputPort("hand_pose_measured") if system.HasInputPort("hand_pose_measured") else None
-    steps = int(seconds * rate)
-    times = []
-    for k in range(steps):
-        i = min(k, len(q_path) - 1)
-        q_port.FixValue(context, q_path[i])
-        if pose_port is not None:
-            pose_port.FixValue(context, pose_path[i])
-        started = time.perf_counter()
-        simulator.AdvanceTo((k + 1) / rate)
-        times.append(time.perf_counter() - started)
-    return 1e6 * float(np.mean(times)), 1e6 * float(np.max(times))
+def _update_cost_in_diagram(make_system, q_path, pose_path, rate, seconds=4.0, replays=5):
+    """(mean, worst) µs per update of an estimator LeafSystem fed a recorded collision (inputs
+    changed every update, so each update does its real work), inside a Simulator. The collision is
+    replayed `replays` times through a fresh system; worst is the median over the replays of each
+    one's slowest update, so that one scheduler hiccup of the machine does not make the figure."""
+    times, worst = [], []
+    for _ in range(replays):
+        system = make_system()
+        context = system.CreateDefaultContext()
+        simulator = Simulator(system, context)
+        q_port = system.GetInputPort("joint_positions_measured")
+        pose_port = system.GetInputPort("hand_pose_measured") if system.HasInputPort("hand_pose_measured") else None
+        replay = []
+        for k in range(int(seconds * rate)):
+            i = min(k, len(q_path) - 1)
+            q_port.FixValue(context, q_path[i])
+            if pose_port is not None:
+                pose_port.FixValue(context, pose_path[i])
+            started = time.perf_counter()
+            simulator.AdvanceTo((k + 1) / rate)
+            replay.append(time.perf_counter() - started)
+        times += replay
+        worst.append(max(replay))
+    return 1e6 * float(np.mean(times)), 1e6 * float(np.median(worst))
 
 
 def spc_and_model_based_costs(figures):

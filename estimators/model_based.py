@@ -372,8 +372,13 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
 
     Waits for contact onset (any joint more than `contact_threshold` from the rest posture), seeds
     the particles on the finger's surface there, and at every `instant_spacing` of hand travel adds
-    one instant's scores and concludes (without the batch estimate's refinement, to stay within a
-    millisecond per update on average). Particles and scores live in the context's discrete state.
+    one instant's scores and concludes (without the batch estimate's refinement). To hold every
+    update under a millisecond, an instant's work is spread over `score_slices` + 1 updates: each
+    of the first scores one slice of the particles against the instant's stored posture, the last
+    concludes. Scoring all 602 particles of the Shadow finger at once costs 1.2 ms and concluding
+    0.45 ms (measured, 2 idle cores), so the estimate lags the instant by `score_slices` updates
+    (8 ms at 250 Hz) and an instant that comes due meanwhile waits for the next free update.
+    Particles and scores live in the context's discrete state.
 
     .. pydrake_system::
 
@@ -390,25 +395,31 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         X_HB: pose of the chain base B in the hand frame H whose pose is input (m).
         rate: update rate (Hz).
         contact_threshold: onset displacement (rad), 2° as paper 000 Section VII-A.
+        score_slices: how many updates score one instant (at least 1).
     """
 
     def __init__(self, estimator: ModelBasedContactEstimator, q_rest, X_HB: RigidTransform, rate: float,
-                 contact_threshold: float = np.deg2rad(2.0)):
+                 contact_threshold: float = np.deg2rad(2.0), score_slices: int = 2):
         super().__init__(estimator._n, q_rest, rate, with_hand_pose=True)
+        if isinstance(score_slices, bool) or not isinstance(score_slices, (int, np.integer)) or score_slices < 1:
+            raise ValueError(f"score_slices: expected an integer >= 1, got {score_slices!r}")
         self._core = estimator
         self._N = estimator.num_particles
         self._X_HB = X_HB
         self._threshold = float(contact_threshold)
+        self._slices = int(score_slices)
+        self._slice = -(-self._N // self._slices)  # particles per slice, rounded up
         c = estimator.config
-        # [phase (0 waiting, 1 tracking), next instant's travel, instants stored, onset pose (3)]
-        self._track = self.DeclareDiscreteState(np.zeros(6))
+        # [phase (0 waiting, 1 tracking), next instant's travel, instants stored, onset pose (3),
+        #  step (-1 idle, 0..slices-1 the slice to score next, slices: conclude next)]
+        self._track = self.DeclareDiscreteState(np.zeros(7))
         self._particles = self.DeclareDiscreteState(np.zeros(2 * self._N))
         self._costs = self.DeclareDiscreteState(np.zeros(self._N))
         self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
 
     def _forget(self, context) -> None:
-        context.SetDiscreteState(int(self._track), np.zeros(6))
+        context.SetDiscreteState(int(self._track), np.zeros(7))
 
     def _update(self, context, discrete_state):
         q = finite_port_value(self._q_port.Eval(context), "joint_positions_measured")
@@ -416,30 +427,38 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         q_rest = self._rest_posture(context)
         track = context.get_discrete_state(self._track).get_value().copy()
         c = self._core.config
+        width = self._n + 3
         if track[0] == 0:
             if np.max(np.abs(q - q_rest)) <= self._threshold:
                 return
             particles = self._core.seed_particles(q, pose)
             discrete_state.get_mutable_vector(self._particles).SetFromVector(particles.ravel())
             discrete_state.get_mutable_vector(self._costs).SetFromVector(np.zeros(self._N))
-            track[:] = (1, c.instant_spacing, 0, *pose)
+            track[:] = (1, c.instant_spacing, 0, *pose, -1)
             discrete_state.get_mutable_vector(self._track).SetFromVector(track)
             return
-        travel = float(np.linalg.norm(pose[:2] - track[3:5]))
-        if travel < track[1] or track[2] >= c.max_instants:
-            return
-        particles = context.get_discrete_state(self._particles).get_value().reshape(-1, 2)
-        costs = context.get_discrete_state(self._costs).get_value() + self._core.instant_cost(
-            particles, q, pose, q_rest)
-        stored = int(track[2])
         instants = context.get_discrete_state(self._instants).get_value().copy()
-        width = self._n + 3
-        instants[stored * width:(stored + 1) * width] = np.concatenate([q, pose])
-        track[1], track[2] = travel + c.instant_spacing, stored + 1
-        rows = instants[: (stored + 1) * width].reshape(-1, width)
-        estimate = self._core.conclude(particles, costs, [(r[: self._n], r[self._n:]) for r in rows],
-                                       q_rest, refine=False)
-        discrete_state.get_mutable_vector(self._costs).SetFromVector(costs)
-        discrete_state.get_mutable_vector(self._instants).SetFromVector(instants)
+        if track[6] < 0:  # idle: is the next instant due?
+            travel = float(np.linalg.norm(pose[:2] - track[3:5]))
+            if travel < track[1] or track[2] >= c.max_instants:
+                return
+            stored = int(track[2])
+            instants[stored * width:(stored + 1) * width] = np.concatenate([q, pose])
+            track[1], track[2], track[6] = travel + c.instant_spacing, stored + 1, 0
+            discrete_state.get_mutable_vector(self._instants).SetFromVector(instants)
+        rows = instants[: int(track[2]) * width].reshape(-1, width)
+        particles = context.get_discrete_state(self._particles).get_value().reshape(-1, 2)
+        costs = context.get_discrete_state(self._costs).get_value().copy()
+        step = int(track[6])
+        if step < self._slices:  # score one slice against the newest instant's stored posture
+            part = slice(step * self._slice, min((step + 1) * self._slice, self._N))
+            costs[part] += self._core.instant_cost(particles[part], rows[-1, : self._n],
+                                                   rows[-1, self._n:], q_rest)
+            track[6] = step + 1
+            discrete_state.get_mutable_vector(self._costs).SetFromVector(costs)
+        else:
+            estimate = self._core.conclude(particles, costs, [(r[: self._n], r[self._n:]) for r in rows],
+                                           q_rest, refine=False)
+            track[6] = -1
+            self._set_estimate(discrete_state, estimate)
         discrete_state.get_mutable_vector(self._track).SetFromVector(track)
-        self._set_estimate(discrete_state, estimate)

@@ -84,15 +84,40 @@ def test_estimator_system_in_isolation():
     simulator = Simulator(system, context)
     simulator.AdvanceTo(0.015)  # onset: particles seeded
     system.hand_pose_measured_input().FixValue(context, RigidTransform([0.5015, 0.0, 0.3]))
-    simulator.AdvanceTo(0.03)  # one instant scored (the contact slid with the hand: its score
+    simulator.AdvanceTo(0.035)  # one instant due, its two slices scored: no estimate yet
+    assert not system.contact_estimate_output().Eval(context).determinate
+    simulator.AdvanceTo(0.045)  # concluded (the contact slid with the hand: its score
     estimate = system.contact_estimate_output().Eval(context)  # has a gap, but the force fits)
     assert estimate.determinate and estimate.link == 3
     system.joint_positions_measured_input().FixValue(context, [np.nan] * 4)
     with pytest.raises(ValueError, match="joint_positions_measured: expected finite"):
-        simulator.AdvanceTo(0.05)
+        simulator.AdvanceTo(0.06)
+
+
+def _replayed_estimate(score_slices):
+    """A noise-free push replayed at 250 Hz through the system: the estimate at its end."""
+    q = Q0 + np.deg2rad([0.5, 2.0, 3.0, 6.0])
+    system = ModelBasedEstimatorSystem(ESTIMATOR, Q0, X_HB, rate=250.0, score_slices=score_slices)
+    context = system.CreateDefaultContext()
+    simulator = Simulator(system, context)
+    system.joint_positions_measured_input().FixValue(context, q)
+    for k in range(40):  # 0.1 mm of travel per update: an instant every 10 updates
+        system.hand_pose_measured_input().FixValue(context, RigidTransform([0.5 + 1e-4 * k, 0.0, 0.3]))
+        simulator.AdvanceTo((k + 1) / 250.0)
+    return system.contact_estimate_output().Eval(context)
+
+
+def test_slicing_an_instant_over_updates_changes_nothing_but_the_lag():
+    whole, sliced = _replayed_estimate(1), _replayed_estimate(3)
+    assert whole.determinate and sliced.determinate and whole.link == sliced.link
+    np.testing.assert_allclose(sliced.point, whole.point, atol=1e-12)
+    np.testing.assert_allclose(sliced.force, whole.force, rtol=1e-9)
 
 
 def test_bad_inputs():
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="score_slices: expected an integer >= 1"):
+            ModelBasedEstimatorSystem(ESTIMATOR, Q0, X_HB, rate=100.0, score_slices=bad)
     with pytest.raises(ValueError, match=r"q: expected shape \(4\)"):
         ESTIMATOR.estimate([0.1, 0.2], Q0)
     with pytest.raises(ValueError, match="expected shapes"):
