@@ -95,7 +95,7 @@ def test_full_reproduction(tmp_path):
     assert metrics["timing"]["collisions"] == 10 * (20 + 50) + 20
     assert metrics["model_based"]["median_error_mm"] < 3.0
     assert metrics["model_based"]["link_rate_vs_truth"] > 85.0
-    assert metrics["model_based"]["link_rate_vs_truth_off_knuckle"] > 93.0  # measured 96.2, seed 0
+    assert metrics["model_based"]["link_rate_vs_truth_off_knuckle"] > 93.0  # measured 94.7, seed 0
     best_empirical = max(metrics[f"empirical_{m}"]["exact_rate"]
                          for m in ("manhattan", "euclidean_squared", "mahalanobis", "cosine"))
     assert best_empirical > metrics["closed_form_given_link"]["exact_rate"]

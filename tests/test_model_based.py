@@ -51,8 +51,11 @@ def test_single_instant_recovers_a_fingertip_contact_exactly():
 
 
 def test_noise_free_collisions_at_the_ten_locations():
-    """Measured, the plant's stiffness known: within 1 mm at the six MF1 and MF2 locations; on
-    MF3 (7-10), where the contact also rolls over MFJ2's knuckle, within 6 mm (see the note)."""
+    """The plant's stiffness known: measured 0.1-0.5 mm at the six MF1 and MF2 locations. On MF3
+    (7-10) 2.9-5.5 mm, short of the issue's 2 mm: an MF3 load reaches two joints only, so the
+    push has to pick the point, and there the contact moves 1.1-2.7 mm in the world as the finger
+    rolls and slides over the round pole, against the particles' world-fixed model; location 7's
+    contact ends on MFJ2's knuckle."""
     locations = design_contact_locations(GEOMETRY, Q0)
     runner = FingerCollisionRunner(FingerStationScenario(encoder_noise_std_deg=0.0),
                                    CollisionProtocol(posture_drift_deg=0.0, pole_jitter=0.0))
