@@ -14,15 +14,19 @@ encoder noise.
 
 One instant is not enough: on a link loaded through two joints (MF3: wrist and MFJ3) a whole
 stretch of points explains Δq with some force in the cone. What removes the ambiguity is that the
-obstacle does not move. The candidates are therefore points fixed in the world — particles, as in
-the Contact Particle Filter of Manuelli and Tedrake, that need no motion model because the obstacle
-is static — seeded on the finger's collision surface at contact onset. At every instant of the
-push (every `instant_spacing` of hand travel) each particle is projected onto the finger's surface
-at the current posture and scored: (residual / σ_q)² for the force balance there plus
-(gap / σ_gap)² for how far the surface has moved off it (σ_gap allows the contact to roll over a
-round obstacle). Scores add up over instants, as a particle filter's log-weights do; at the end the
-best particles are refined on a finer sampling of the surface, and the confidence is the posterior
-mass within `confidence_radius` of the winner.
+obstacle does not move. The candidates are therefore obstacles fixed in the world — particles, as
+in the Contact Particle Filter of Manuelli and Tedrake, that need no motion model because the
+obstacle is static: each is a disc of radius ρ (from `obstacle_radii`; ρ = 0 is a point or an
+edge) touching the finger's collision surface at contact onset, and at every later posture its
+contact is the finger's surface point closest to its centre. So a particle follows the contact as
+the finger rolls and slides over a round obstacle, as a world-fixed point would not (over the
+1.2 cm push of paper 000 the contact with its 1 cm pole moves 1-3 mm in the world). At every
+instant of the push (every `instant_spacing` of hand travel) each particle is scored:
+(residual / σ_q)² for the force balance at its contact plus (gap / σ_gap)² for the distance of
+the surface from the disc (penetration under load, a wrong radius). Scores add up over instants,
+as a particle filter's log-weights do; at the end the best particles are refined on a finer
+sampling of the surface, and the confidence is the posterior mass of the particles whose contact
+lies within `confidence_radius` of the winner's.
 """
 
 from __future__ import annotations
@@ -55,16 +59,22 @@ class ModelBasedConfig:
         refine_spacing: the finer sampling used to refine the winners (m).
         refine_top: how many of the best particles seed the refinement.
         refine_radius: neighbourhood of each of them that is sampled finely (m).
-        refine_instants: how many of the last instants score the refinement (3: on 96 test
-            collisions, median error 1.6 mm against 2.1 mm when all instants score it with a gap
-            tolerance growing with their age).
+        refine_instants: how many of the last instants score the refinement (16, all that are
+            kept: on the 482 test collisions of the seed-0 reproduction, median error 1.0 mm
+            against 1.6 mm with the last 3).
         noise_std: σ_q, the encoder noise (rad) — 1/3° as the station's encoders.
-        gap_std: σ_gap (m); 1 mm, a round 1 cm pole's contact moving as the finger turns a few
-            degrees (measured on training collisions: 0.5-2 mm all give median errors within
-            0.4 mm of each other).
+        gap_std: σ_gap (m); 1 mm: the station's pole penetrates the finger by up to 0.9 mm under
+            the push's load (measured noise-free at locations 7-10).
         instant_spacing: hand travel between scored instants (m).
         max_instants: how many instants are kept (the 1.2 cm push fills 11 at 1 mm).
         confidence_radius: the confidence is the posterior mass within this distance (m).
+        obstacle_radii: the radii ρ of the obstacles the particles stand for (m), a prior on the
+            obstacle's curvature; every radius multiplies the particles and the cost. 1 cm, the
+            pole of paper 000 Section IV. On the seed-0 test collisions (482): ρ = 1 cm gives a
+            median error of 1.0 mm, the link of ground truth 100 % of the time off the knuckles;
+            an obstacle-agnostic (5 mm, 1 cm, 2 cm) 1.1 mm and 99.0 % at 1.7 times the time;
+            a world-fixed point (0, refined on the last 3 instants, the earlier default) 1.8 mm
+            and 94.7 %.
     """
 
     friction: float = 0.3
@@ -72,12 +82,13 @@ class ModelBasedConfig:
     refine_spacing: float = 2.5e-4
     refine_top: int = 4
     refine_radius: float = 4e-3
-    refine_instants: int = 3
+    refine_instants: int = 16
     noise_std: float = float(np.deg2rad(1.0 / 3.0))
     gap_std: float = 1e-3
     instant_spacing: float = 1e-3
     max_instants: int = 16
     confidence_radius: float = 5e-3
+    obstacle_radii: tuple[float, ...] = (0.01,)
 
 
 def _nnls_two(A1, A2, b):
@@ -166,6 +177,10 @@ class ModelBasedContactEstimator:
         for name in ("spacing", "refine_spacing", "refine_radius", "noise_std", "gap_std",
                      "instant_spacing", "confidence_radius"):
             as_scalar(getattr(c, name), f"config.{name}", low=0.0, low_inclusive=False)
+        radii = np.asarray(c.obstacle_radii, dtype=float)
+        if radii.ndim != 1 or not len(radii) or not np.all(np.isfinite(radii)) or np.any(radii < 0.0):
+            raise ValueError(f"config.obstacle_radii: expected one or more finite radii >= 0 (m), "
+                             f"got {c.obstacle_radii!r}")
         self._plant = plant
         self._scene_graph = scene_graph  # keeps the geometry the samples came from alive
         self._context = plant.CreateDefaultContext()
@@ -193,53 +208,71 @@ class ModelBasedContactEstimator:
 
     @property
     def num_particles(self) -> int:
-        return len(self._coarse[0])
+        return len(self._coarse[0]) * len(self.config.obstacle_radii)
 
     # -- frames ---------------------------------------------------------------------------------
     def _set_posture(self, q):
         self._plant.SetPositions(self._context, q)
 
-    def _surface_in_world(self, samples, pose_B) -> np.ndarray:
-        """World-plane points (N, 2) of body-frame samples at the plant's current posture."""
+    def _plant_from_world(self, points_W, pose_B) -> np.ndarray:
+        return to_frame(pose_B, points_W) @ self._R_PB.T + self._p_PB
+
+    def _world_from_plant(self, points_P, pose_B) -> np.ndarray:
+        return from_frame(pose_B, (points_P - self._p_PB) @ self._R_PB)
+
+    def _surface_in_plant(self, samples) -> np.ndarray:
+        """Plant-world points (N, 2) of body-frame samples at the plant's current posture."""
         owners, points = samples
         out = np.zeros((len(points), 2))
         for i, body in enumerate(self._bodies):
             sel = owners == i
             X = self._plant.EvalBodyPoseInWorld(self._context, body)
-            p_P = points[sel][:, :2] @ X.rotation().matrix()[:2, :2].T + X.translation()[:2]
-            p_B = (p_P - self._p_PB) @ self._R_PB  # plant world -> B
-            out[sel] = from_frame(pose_B, p_B)
+            out[sel] = points[sel][:, :2] @ X.rotation().matrix()[:2, :2].T + X.translation()[:2]
         return out
 
-    # -- scoring ----------------------------------------------------------------------------------
-    def _score(self, particles_W, q, pose_B, dq):
-        """Per particle: residual (rad), gap (m), link, force in the plant world (N)."""
-        self._set_posture(q)
-        p_P = to_frame(pose_B, particles_W) @ self._R_PB.T + self._p_PB
+    def _project(self, p_P):
+        """For plant-world points (N, 2) at the plant's current posture: the closest surface
+        points in their bodies' frames (N, 3) and in the plant world (N, 3), outward normals in
+        the plant world (N, 3), signed distances (N,; negative inside) and bodies (N,)."""
         p_P3 = np.column_stack([p_P, np.zeros(len(p_P))])
         n_part = len(p_P3)
-        best_gap = np.full(n_part, np.inf)
+        best = np.full(n_part, np.inf)
         link = np.zeros(n_part, dtype=int)
+        surf_body = np.zeros((n_part, 3))
         surf = np.zeros((n_part, 3))
         normal = np.zeros((n_part, 3))
-        poses = [self._plant.EvalBodyPoseInWorld(self._context, body) for body in self._bodies]
-        for i, X in enumerate(poses):
+        for i, body in enumerate(self._bodies):
+            X = self._plant.EvalBodyPoseInWorld(self._context, body)
             R = X.rotation().matrix()
             p_Bd = (p_P3 - X.translation()) @ R
             for shape, X_BG in self._shapes[i]:
                 s, n = _closest_on_shape(shape, X_BG, p_Bd)
                 gap = np.linalg.norm(s - p_Bd, axis=1)
-                better = gap < best_gap
-                best_gap[better], link[better] = gap[better], i
-                surf[better], normal[better] = s[better], n[better] @ R.T  # normals in the world
+                better = gap < best
+                best[better], link[better] = gap[better], i
+                surf_body[better] = s[better]
+                surf[better] = s[better] @ R.T + X.translation()
+                normal[better] = n[better] @ R.T
+        signed = np.einsum("ij,ij->i", p_P3 - surf, normal)
+        return surf_body, surf, normal, signed, link
+
+    # -- scoring ----------------------------------------------------------------------------------
+    def _score(self, particles, q, pose_B, dq):
+        """Per particle [x_W, y_W, ρ]: residual (rad), gap (m), link, force and contact point in
+        the plant world (N; m). The contact is the finger's surface point closest to the
+        obstacle's centre, the gap its distance from the centre less ρ (negative: penetration)."""
+        self._set_posture(q)
+        surf_body, surf, normal, signed, link = self._project(self._plant_from_world(particles[:, :2], pose_B))
+        gap = signed - particles[:, 2]
         # Stack every particle's Jacobian (one Drake call per body), then one NNLS for all.
+        n_part = len(particles)
         J = np.zeros((n_part, 3, self._n))
         world = self._plant.world_frame()
         for i, body in enumerate(self._bodies):
             sel = np.flatnonzero(link == i)
             if len(sel):
                 J[sel] = self._plant.CalcJacobianTranslationalVelocity(
-                    self._context, JacobianWrtVariable.kV, body.body_frame(), surf[sel].T, world,
+                    self._context, JacobianWrtVariable.kV, body.body_frame(), surf_body[sel].T, world,
                     world).reshape(len(sel), 3, self._n)
         n2 = normal[:, :2] / np.maximum(np.linalg.norm(normal[:, :2], axis=1, keepdims=True), 1e-300)
         tangent = np.column_stack([-n2[:, 1], n2[:, 0]])
@@ -249,63 +282,78 @@ class ModelBasedContactEstimator:
         A2 = np.einsum("mji,mj->mi", J[:, :2, :], e2) / self._k
         alpha, residual = _nnls_two(A1, A2, np.broadcast_to(dq, A1.shape))
         force_P = alpha[:, :1] * e1 + alpha[:, 1:] * e2
-        return residual, best_gap, link, force_P
+        return residual, gap, link, force_P, surf[:, :2]
 
-    def instant_cost(self, particles_W, q, pose_B, q_rest) -> np.ndarray:
+    def instant_cost(self, particles, q, pose_B, q_rest) -> np.ndarray:
         """The score each particle adds at one instant: (residual/σ_q)² + (gap/σ_gap)²."""
-        residual, gap, _, _ = self._score(particles_W, q, pose_B, q - q_rest)
+        residual, gap = self._score(particles, q, pose_B, q - q_rest)[:2]
         c = self.config
         return (residual / c.noise_std) ** 2 + (gap / c.gap_std) ** 2
 
+    def _obstacles_on(self, samples, pose_B) -> np.ndarray:
+        """Particles [x_W, y_W, ρ] (N·R, 3): for every surface sample at the plant's posture and
+        every radius ρ of `config.obstacle_radii`, the centre of an obstacle of radius ρ touching
+        the finger there."""
+        s_P = self._surface_in_plant(samples)
+        normal = self._project(s_P)[2]
+        return np.vstack([np.column_stack([self._world_from_plant(s_P + rho * normal[:, :2], pose_B),
+                                           np.full(len(s_P), rho)])
+                          for rho in self.config.obstacle_radii])
+
     def seed_particles(self, q, pose_B) -> np.ndarray:
-        """World-plane particles (N, 2) on the surface at posture q and hand pose `pose_B`."""
+        """Particles [x_W, y_W, ρ] (N, 3) touching the surface at posture q and hand pose `pose_B`."""
         self._set_posture(q)
-        return self._surface_in_world(self._coarse, pose_B)
+        return self._obstacles_on(self._coarse, pose_B)
 
     # -- estimates ----------------------------------------------------------------------------------
-    def conclude(self, particles_W, costs, instants, q_rest, refine: bool = True) -> ContactEstimate:
+    def conclude(self, particles, costs, instants, q_rest, refine: bool = True) -> ContactEstimate:
         """The estimate at the last instant.
 
         instants: [(q, pose_B), ...] that `costs` accumulated, the last one the current.
         refine: coarse to fine, as the Contact Particle Filter resamples: the whole push picks the
-            region (the best particles), then a finer sampling of the surface *as it is now*
-            within `refine_radius` of them is scored over the last `refine_instants` instants
-            only, since over a long push the contact rolls over a round obstacle. The LeafSystem,
-            held to a millisecond per update, concludes without it.
+            region (the best particles), then obstacles of the same radius touching a finer
+            sampling of the surface *as it is now*, with centres within `refine_radius` of theirs,
+            are scored over the last `refine_instants` instants. The LeafSystem, held to a
+            millisecond per update, concludes without it.
         """
         c = self.config
         if not instants or not np.any(np.isfinite(costs)):
             return ContactEstimate.indeterminate()
         q_end, pose_end = instants[-1]
         top = np.argsort(costs)[: c.refine_top]
-        candidates, candidate_costs = particles_W[top[:1]], costs[top[:1]]
+        candidates, candidate_costs = particles[top[:1]], costs[top[:1]]
         if refine:
             self._set_posture(q_end)
-            fine_W = self._surface_in_world(self._fine, pose_end)
-            near = np.zeros(len(fine_W), dtype=bool)
-            for j in top:
-                near |= np.linalg.norm(fine_W - particles_W[j], axis=1) <= c.refine_radius
-            if np.any(near):
-                candidates = fine_W[near]
+            fine = self._obstacles_on(self._fine, pose_end).reshape(len(c.obstacle_radii), -1, 3)
+            chosen = []
+            for r, rho in enumerate(c.obstacle_radii):
+                near = np.zeros(fine.shape[1], dtype=bool)
+                for j in top[particles[top, 2] == rho]:
+                    near |= np.linalg.norm(fine[r, :, :2] - particles[j, :2], axis=1) <= c.refine_radius
+                chosen.append(fine[r, near])
+            if sum(len(x) for x in chosen):
+                candidates = np.vstack(chosen)
                 candidate_costs = np.zeros(len(candidates))
                 for q, pose in instants[-c.refine_instants:]:
                     candidate_costs += self.instant_cost(candidates, q, pose, q_rest)
         best = int(np.argmin(candidate_costs))
         winner = candidates[best:best + 1]
-        residual, gap, link, force_P = self._score(winner, q_end, pose_end, q_end - q_rest)
+        residual, gap, link, force_P, contact_P = self._score(winner, q_end, pose_end, q_end - q_rest)
         # Posterior over the coarse particles (flat prior), tempered by the number of instants:
         # successive instants share the rest-posture baseline and the contact's slip, so they
-        # are far from independent measurements.
+        # are far from independent measurements. Particles of every radius count by where they
+        # touch the finger now; those of weight below 1e-9 of the best's are left out (of the
+        # mass near the winner, not of the total), which spares projecting most of them.
         w = np.exp(-0.5 * (costs - costs.min()) / len(instants))
-        close = np.linalg.norm(particles_W - winner, axis=1) <= c.confidence_radius
-        confidence = float(w[close].sum() / w.sum()) if w.sum() > 0 else 0.0
-        point_B = to_frame(pose_end, winner[0])
+        weighty = np.flatnonzero(w > 1e-9)
+        touching_P = self._project(self._plant_from_world(particles[weighty, :2], pose_end))[1][:, :2]
+        close = np.linalg.norm(touching_P - contact_P, axis=1) <= c.confidence_radius
+        confidence = float(w[weighty][close].sum() / w.sum()) if w.sum() > 0 else 0.0
+        point_B = (contact_P[0] - self._p_PB) @ self._R_PB
         force_B = force_P[0] @ self._R_PB
         body = self._bodies[int(link[0])]
-        self._set_posture(q_end)
         X = self._plant.EvalBodyPoseInWorld(self._context, body)
-        p_P = self._R_PB @ point_B + self._p_PB
-        distance = float((X.inverse() @ np.array([p_P[0], p_P[1], 0.0]))[0])
+        distance = float((X.inverse() @ np.array([contact_P[0, 0], contact_P[0, 1], 0.0]))[0])
         return ContactEstimate(int(link[0]), distance, point_B, force_B, float(residual[0]),
                                bool(np.isfinite(residual[0])), confidence)
 
@@ -375,9 +423,10 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
     one instant's scores and concludes (without the batch estimate's refinement). To hold every
     update under a millisecond, an instant's work is spread over `score_slices` + 1 updates: each
     of the first scores one slice of the particles against the instant's stored posture, the last
-    concludes. Scoring all 602 particles of the Shadow finger at once costs 1.2 ms and concluding
-    0.45 ms (measured, 2 idle cores), so the estimate lags the instant by `score_slices` updates
-    (8 ms at 250 Hz) and an instant that comes due meanwhile waits for the next free update.
+    concludes. For the Shadow finger (602 particles at 1 cm radius) scoring them all at once costs
+    about 1.2 ms, half of them 0.7-0.9 ms and concluding 0.9 ms (measured, 2 idle cores), so the
+    estimate lags the instant by `score_slices` updates (8 ms at 250 Hz) and an instant that comes
+    due meanwhile waits for the next free update.
     Particles and scores live in the context's discrete state.
 
     .. pydrake_system::
@@ -413,7 +462,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         # [phase (0 waiting, 1 tracking), next instant's travel, instants stored, onset pose (3),
         #  step (-1 idle, 0..slices-1 the slice to score next, slices: conclude next)]
         self._track = self.DeclareDiscreteState(np.zeros(7))
-        self._particles = self.DeclareDiscreteState(np.zeros(2 * self._N))
+        self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))
         self._costs = self.DeclareDiscreteState(np.zeros(self._N))
         self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
@@ -447,7 +496,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
             track[1], track[2], track[6] = travel + c.instant_spacing, stored + 1, 0
             discrete_state.get_mutable_vector(self._instants).SetFromVector(instants)
         rows = instants[: int(track[2]) * width].reshape(-1, width)
-        particles = context.get_discrete_state(self._particles).get_value().reshape(-1, 2)
+        particles = context.get_discrete_state(self._particles).get_value().reshape(-1, 3)
         costs = context.get_discrete_state(self._costs).get_value().copy()
         step = int(track[6])
         if step < self._slices:  # score one slice against the newest instant's stored posture

@@ -21,7 +21,7 @@ from contactkit.common.scenario import load_scenario, scenario_to_dict
 from contactkit.estimators.finger_geometry import shadow_finger_geometry
 from contactkit.experiments.finger_dataset import save_collisions
 from contactkit.experiments.finger_demos import run_finger_demos
-from contactkit.experiments.finger_evaluation import (MethodOutput, histogram, link_rates_vs_truth,
+from contactkit.experiments.finger_evaluation import (MethodOutput, histogram, rates_vs_truth,
                                                      localisation_error_mm, location_links,
                                                      table6_metrics)
 from contactkit.experiments.finger_locations import (design_bins, design_contact_locations)
@@ -141,7 +141,7 @@ def evaluate(records, ctx: MethodContext, methods=None) -> dict:
         errors = [localisation_error_mm(o, r) for o, r in zip(outputs, test)]
         metrics = table6_metrics(locations, outputs, ctx.bins, links,
                                  errors if any(o.point_W is not None for o in outputs) else None)
-        metrics.update(link_rates_vs_truth(outputs, test))  # beyond Table 6
+        metrics.update(rates_vs_truth(outputs, test, ctx.bins))  # beyond Table 6
         results[key] = {"name": name, "given_link": given_link, "metrics": metrics,
                         "histogram": histogram(locations, outputs, ctx.bins.count)}
     return results

@@ -90,20 +90,25 @@ def on_knuckle(link: int, distance: float) -> bool:
     return bool(distance < radius or distance > shadow_finger.LINK_LENGTHS[link] - radius)
 
 
-def link_rates_vs_truth(outputs: list[MethodOutput], records) -> dict:
-    """Percent of determinate outputs naming the ground-truth link at the end of the push (the
-    contact may have slid off the tested location's link), over all of them and over those whose
-    true contact is off the knuckles; None where nothing was judged."""
-    judged = [(o.link == r.true_link, on_knuckle(r.true_link, r.true_distance))
-              for o, r in zip(outputs, records)
+def rates_vs_truth(outputs: list[MethodOutput], records, bins: ContactBins) -> dict:
+    """Beyond Table 6, against the ground truth at the end of the push (the contact may have slid
+    off the tested location's link, or across the left/right split): percent of determinate
+    outputs naming the true link, over all of them and over those whose true contact is off the
+    knuckles, the share on the knuckles, and percent on the side of the true contact's bin;
+    None where nothing was judged."""
+    judged = [(o, r) for o, r in zip(outputs, records)
               if o.bin is not None and r.true_link is not None and r.true_link >= 1]
+    links = [(o.link == r.true_link, on_knuckle(r.true_link, r.true_distance)) for o, r in judged]
+    true_bins = [(o.bin, bins.bin_of_point(r.true_link, r.true_distance)) for o, r in judged]
+    sides = [bins.side(b) == bins.side(t) for b, t in true_bins if t is not None]
 
     def rate(hits):
         return 100.0 * float(np.mean(hits)) if hits else None
 
-    return {"link_rate_vs_truth": rate([hit for hit, _ in judged]),
-            "link_rate_vs_truth_off_knuckle": rate([hit for hit, knuckle in judged if not knuckle]),
-            "knuckle_share": rate([knuckle for _, knuckle in judged])}
+    return {"link_rate_vs_truth": rate([hit for hit, _ in links]),
+            "link_rate_vs_truth_off_knuckle": rate([hit for hit, knuckle in links if not knuckle]),
+            "knuckle_share": rate([knuckle for _, knuckle in links]),
+            "left_right_rate_vs_truth": rate(sides)}
 
 
 def location_links(locations: list[ContactLocation]) -> dict[int, int]:

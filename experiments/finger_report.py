@@ -18,8 +18,8 @@ def _fmt(x, digits=1):
 
 
 def table6_markdown(results: dict) -> str:
-    lines = ["| Method | Exact rate | Avg. precision | Link rate | Left/right | Indeterminate | Median error (mm) | Link vs truth | Link vs truth off knuckles | Paper (printed Table 6) | Paper (recomputed from Tables 3-5) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| Method | Exact rate | Avg. precision | Link rate | Left/right | Indeterminate | Median error (mm) | Link vs truth | Link vs truth off knuckles | Left/right vs truth | Paper (printed Table 6) | Paper (recomputed from Tables 3-5) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, value in results.items():
         m = value["metrics"]
         paper = TABLE_6.get(key)
@@ -29,7 +29,8 @@ def table6_markdown(results: dict) -> str:
                            f"– / – / {recomputed['indeterminate_rate']:.1f}") if recomputed else "–"
         lines.append(f"| {value['name']} (`{key}`) | " + " | ".join(_fmt(m[c]) for c in _COLUMNS)
                      + f" | {_fmt(m['median_error_mm'])} | {_fmt(m.get('link_rate_vs_truth'))} | "
-                     f"{_fmt(m.get('link_rate_vs_truth_off_knuckle'))} | {paper_text} | {recomputed_text} |")
+                     f"{_fmt(m.get('link_rate_vs_truth_off_knuckle'))} | "
+                     f"{_fmt(m.get('left_right_rate_vs_truth'))} | {paper_text} | {recomputed_text} |")
     return "\n".join(lines)
 
 
@@ -180,7 +181,12 @@ def differences(results: dict, slid: float, gauge) -> str:
             "one phalanx radius of a joint), where the capsules of two phalanges meet and the force is "
             "almost radial to the joint, so that both links explain the displacements; away from the "
             f"knuckles the link is right {_fmt(get('model_based', 'link_rate_vs_truth_off_knuckle'))} % "
-            "of the time.")
+            "of the time. Its left/right decision against the tested location is right "
+            f"{_fmt(get('model_based', 'left_right_rate'))} % of the time and against the side of the "
+            f"true contact's bin {_fmt(get('model_based', 'left_right_rate_vs_truth'))} %"
+            + (" (the difference: contacts that slid across the split at MFJ1 during the push)."
+               if (get('model_based', 'left_right_rate_vs_truth') or 0) > get('model_based', 'left_right_rate')
+               else "."))
     parts.append(
         f"Our identified stiffness spreads {', '.join(f'{x:.2f}' for x in spread)} times Table 2's spread "
         "(wrist, MFJ3, MFJ2, MFJ1): encoder noise, gauge accuracy and hand-held placement errors are our "

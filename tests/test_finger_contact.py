@@ -10,7 +10,7 @@ from contactkit.estimators.finger_geometry import shadow_finger_geometry
 from contactkit.experiments.cli import main
 from types import SimpleNamespace
 
-from contactkit.experiments.finger_evaluation import (MethodOutput, link_rates_vs_truth, on_knuckle,
+from contactkit.experiments.finger_evaluation import (MethodOutput, on_knuckle, rates_vs_truth,
                                                      table6_metrics)
 from contactkit.experiments.finger_locations import design_bins, design_contact_locations
 from contactkit.experiments.paper000_tables import TABLE_3_CLOSED_FORM, TABLE_6, rates_from_histogram
@@ -44,17 +44,21 @@ def test_scoring_reproduces_the_papers_table_6_from_its_table_3():
     assert metrics["indeterminate_rate"] == pytest.approx(paper[4], abs=0.01)
 
 
-def test_link_rates_against_truth_split_the_knuckles_off():
+def test_rates_against_truth_split_the_knuckles_off_and_judge_the_true_side():
     radius, mf2 = shadow_finger.PHALANX_RADIUS, shadow_finger.LINK_LENGTHS[2]
     assert on_knuckle(2, radius / 2) and on_knuckle(2, mf2 - radius / 2) and not on_knuckle(2, mf2 / 2)
+    geometry = shadow_finger_geometry()
+    bins = design_bins(geometry, design_contact_locations(geometry, shadow_finger.EXPLORATORY_POSTURE))
+    assert bins.side(bins.bin_of_point(2, mf2 / 2)) == "left" and bins.side(3) == "right"
+    assert bins.side(bins.bin_of_point(2, mf2)) == "right"  # MF2's end at MFJ1 is in bin 4
     truth = [SimpleNamespace(true_link=2, true_distance=d) for d in (mf2 / 2, mf2 / 2, 0.0, mf2)]
     truth.append(SimpleNamespace(true_link=None, true_distance=float("nan")))  # no contact: not judged
-    named = [MethodOutput(5, 2), MethodOutput(6, 1), MethodOutput(5, 2), MethodOutput(5, 3),
-             MethodOutput(5, 2)]
-    rates = link_rates_vs_truth(named, truth)
+    named = [MethodOutput(6, 2), MethodOutput(3, 3), MethodOutput(6, 2), MethodOutput(6, 3),
+             MethodOutput(6, 2)]
+    rates = rates_vs_truth(named, truth, bins)
     assert rates == {"link_rate_vs_truth": 50.0, "link_rate_vs_truth_off_knuckle": 50.0,
-                     "knuckle_share": 50.0}
-    assert link_rates_vs_truth([MethodOutput(None, None)], truth[:1])["link_rate_vs_truth"] is None
+                     "knuckle_share": 50.0, "left_right_rate_vs_truth": 50.0}
+    assert rates_vs_truth([MethodOutput(None, None)], truth[:1], bins)["link_rate_vs_truth"] is None
 
 
 def test_too_few_training_collisions_are_refused(tmp_path):
@@ -95,7 +99,7 @@ def test_full_reproduction(tmp_path):
     assert metrics["timing"]["collisions"] == 10 * (20 + 50) + 20
     assert metrics["model_based"]["median_error_mm"] < 3.0
     assert metrics["model_based"]["link_rate_vs_truth"] > 85.0
-    assert metrics["model_based"]["link_rate_vs_truth_off_knuckle"] > 93.0  # measured 94.7, seed 0
+    assert metrics["model_based"]["link_rate_vs_truth_off_knuckle"] > 93.0  # measured 100.0, seed 0 (94.7 with world-fixed points)
     best_empirical = max(metrics[f"empirical_{m}"]["exact_rate"]
                          for m in ("manhattan", "euclidean_squared", "mahalanobis", "cosine"))
     assert best_empirical > metrics["closed_form_given_link"]["exact_rate"]

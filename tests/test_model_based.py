@@ -9,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 from scipy.optimize import nnls
 
 from contactkit.estimators.finger_geometry import shadow_finger_geometry
-from contactkit.estimators.model_based import (ModelBasedEstimatorSystem, _nnls_two,
+from contactkit.estimators.model_based import (ModelBasedConfig, ModelBasedEstimatorSystem, _nnls_two,
                                                shadow_finger_model_based)
 from contactkit.experiments.finger_locations import design_contact_locations
 from contactkit.common.planar import from_frame
@@ -50,12 +50,28 @@ def test_single_instant_recovers_a_fingertip_contact_exactly():
     np.testing.assert_allclose(estimate.force, force, rtol=0.05)
 
 
+@pytest.mark.parametrize("rho", [0.0, 0.004, 0.01])
+def test_a_particles_gap_is_the_discs_distance_from_the_finger(rho):
+    """With Δq = 0 the force fits exactly and the score is (gap/σ_gap)²: the gap must be the
+    distance from the disc's centre to MF1's capsule (computed here from the planar outline)
+    less ρ, at a posture other than the one the centre was placed at."""
+    origins, angles = GEOMETRY.link_poses(Q0)
+    u = np.array([np.cos(angles[3]), np.sin(angles[3])])
+    centre = origins[3] + 0.015 * u + (shadow_finger.PHALANX_RADIUS + 0.006) * np.array([u[1], -u[0]])
+    q = Q0 + np.deg2rad([0.0, 1.0, 2.0, 8.0])
+    a, b = GEOMETRY.shapes_at(q)[3].vertices
+    t = np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+    expected = np.linalg.norm(centre - (a + t * (b - a))) - GEOMETRY.shapes_at(q)[3].radius - rho
+    cost = ESTIMATOR.instant_cost(np.array([[*centre, rho]]), q, np.zeros(3), q)
+    assert np.sqrt(cost[0]) * ESTIMATOR.config.gap_std == pytest.approx(abs(expected), abs=1e-9)
+
+
 def test_noise_free_collisions_at_the_ten_locations():
-    """The plant's stiffness known: measured 0.1-0.5 mm at the six MF1 and MF2 locations. On MF3
-    (7-10) 2.9-5.5 mm, short of the issue's 2 mm: an MF3 load reaches two joints only, so the
-    push has to pick the point, and there the contact moves 1.1-2.7 mm in the world as the finger
-    rolls and slides over the round pole, against the particles' world-fixed model; location 7's
-    contact ends on MFJ2's knuckle."""
+    """The plant's stiffness known: measured 0.02-0.3 mm at the six MF1 and MF2 locations and
+    0.9 mm at location 7. At locations 8-10 2.8-3.6 mm, short of the issue's 2 mm: an MF3 load
+    reaches two joints only, and the contact slides along MF3's flank, which then moves along
+    itself, so neither the force balance (a stretch of points, each with a force inside the cone)
+    nor the obstacle's staying put singles out a point of that stretch."""
     locations = design_contact_locations(GEOMETRY, Q0)
     runner = FingerCollisionRunner(FingerStationScenario(encoder_noise_std_deg=0.0),
                                    CollisionProtocol(posture_drift_deg=0.0, pole_jitter=0.0))
@@ -118,6 +134,9 @@ def test_slicing_an_instant_over_updates_changes_nothing_but_the_lag():
 
 
 def test_bad_inputs():
+    for radii in ((), (-0.01,), (np.nan,)):
+        with pytest.raises(ValueError, match="config.obstacle_radii: expected one or more finite radii"):
+            shadow_finger_model_based(K, ModelBasedConfig(obstacle_radii=radii))
     for bad in (0, 1.5, True):
         with pytest.raises(ValueError, match="score_slices: expected an integer >= 1"):
             ModelBasedEstimatorSystem(ESTIMATOR, Q0, X_HB, rate=100.0, score_slices=bad)
