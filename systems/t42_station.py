@@ -53,7 +53,10 @@ class T42StationConfig:
         variant: "LPLD", "SPLD" or "LPSD" (paper Fig. 5).
         object: one of OBJECTS (paper Fig. 6).
         time_step: plant discrete time step (s); see README for how it was chosen.
-        contact_model: MultibodyPlantConfig.contact_model.
+        contact_model: MultibodyPlantConfig.contact_model. "point" (what every measurement of
+            ours uses); with "hydroelastic_with_fallback" the pads' compliant-hydroelastic
+            properties act, and the grasp needs time_step <= 2 ms (measured: at 10 ms the
+            29x60 prism slips out of the pinch within 0.5 s).
         discrete_contact_approximation: MultibodyPlantConfig.discrete_contact_approximation.
         tendon: the finger drives' numbers.
         camera: the overhead camera's rate and noise.
@@ -207,6 +210,26 @@ class GraspState:
     contact_points: np.ndarray
 
 
+def _contacts_by_body(station, context) -> dict:
+    """Body index -> a world contact point (3,) of every body in contact now: point pairs' points
+    and hydroelastic patches' centroids, so that the reset works with either contact model."""
+    plant = station.GetSubsystemByName("plant")
+    contacts = station.GetOutputPort("contact_results").Eval(context)
+    found = {}
+    for k in range(contacts.num_point_pair_contacts()):
+        info = contacts.point_pair_contact_info(k)
+        for body in (info.bodyA_index(), info.bodyB_index()):
+            found[body] = np.asarray(info.contact_point())
+    if contacts.num_hydroelastic_contacts():
+        inspector = station.GetSubsystemByName("scene_graph").model_inspector()
+        for k in range(contacts.num_hydroelastic_contacts()):
+            surface = contacts.hydroelastic_contact_info(k).contact_surface()
+            for geometry in (surface.id_M(), surface.id_N()):
+                body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).index()
+                found[body] = np.asarray(surface.centroid())
+    return found
+
+
 def settle_grasp(config: T42StationConfig, closing_speed: float = 1.0) -> GraspState:
     """Computes the known grasp: the object held at the start pose while each motor winds until
     its finger touches it, then `grasp_squeeze` more tension, then released and settled 0.5 s.
@@ -236,27 +259,21 @@ def settle_grasp(config: T42StationConfig, closing_speed: float = 1.0) -> GraspS
         if t > 5.0:
             raise RuntimeError(f"settle_grasp: the fingers did not reach the {config.object}")
         simulator.AdvanceTo(t)
-        contacts = station.GetOutputPort("contact_results").Eval(context)
-        for k in range(contacts.num_point_pair_contacts()):
-            info = contacts.point_pair_contact_info(k)
-            for body in (info.bodyA_index(), info.bodyB_index()):
-                i = distal.get(body)
-                if i is not None and command[i] > 0.0:
-                    command[i] = 0.0
-                    drive_context = drives[i].GetMyMutableContextFromRoot(context)
-                    phi = drives[i].GetOutputPort("motor_angle").Eval(drive_context)[0]
-                    drives[i].set_motor_angle(drive_context, phi + extra)
+        for body in _contacts_by_body(station, context):
+            i = distal.get(body)
+            if i is not None and command[i] > 0.0:
+                command[i] = 0.0
+                drive_context = drives[i].GetMyMutableContextFromRoot(context)
+                phi = drives[i].GetOutputPort("motor_angle").Eval(drive_context)[0]
+                drives[i].set_motor_angle(drive_context, phi + extra)
         command_port.FixValue(context, command)
     joint.Unlock(plant_context)
     simulator.AdvanceTo(t + 0.5)
     angles = station.GetOutputPort("motor_angles").Eval(context).copy()
     points = np.full((2, 2), np.nan)
-    contacts = station.GetOutputPort("contact_results").Eval(context)
-    for k in range(contacts.num_point_pair_contacts()):
-        info = contacts.point_pair_contact_info(k)
-        for body in (info.bodyA_index(), info.bodyB_index()):
-            if body in distal:
-                points[distal[body]] = info.contact_point()[:2]
+    for body, point in _contacts_by_body(station, context).items():
+        if body in distal:
+            points[distal[body]] = point[:2]
     if np.isnan(points).any():
         raise RuntimeError(f"settle_grasp: the {config.object} is not held by both distal pads")
     return GraspState(positions=plant.GetPositions(plant_context).copy(), motor_angles=angles,

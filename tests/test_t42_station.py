@@ -130,6 +130,19 @@ def test_station_smoke_holds_each_object(obj):
     assert np.all(station.GetOutputPort("tendon_tensions").Eval(ctx) > 0)
 
 
+@pytest.mark.parametrize("obj", OBJECTS)
+def test_hydroelastic_pads_hold_each_object(obj):
+    """The pads' compliant-hydroelastic properties in force: the reset finds the patches and the
+    grasp holds at 2 ms (measured: at 10 ms the 29x60 prism slips out within 0.5 s)."""
+    config = T42StationConfig(object=obj, contact_model="hydroelastic_with_fallback", time_step=0.002)
+    station, ctx, grasp = _run_from_grasp(config, [0.0, 0.0], 0.5)
+    plant = station.GetSubsystemByName("plant")
+    contacts = station.GetOutputPort("contact_results").Eval(ctx)
+    assert contacts.num_hydroelastic_contacts() >= 2 and contacts.num_point_pair_contacts() == 0
+    y = plant.GetPositions(plant.GetMyContextFromRoot(ctx))[5]
+    assert y == pytest.approx(grasp.positions[5], abs=2e-3)
+
+
 def test_camera_noise_is_seeded_per_episode():
     station = MakeT42Station(T42StationConfig())
     camera = station.GetSubsystemByName("camera")
