@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pydrake.common.containers import namedview
 from pydrake.geometry import Box, Capsule, SceneGraph
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
@@ -415,6 +416,12 @@ def make_chain_plant(urdf: str, root_frame: str):
     return plant, scene_graph
 
 
+# The system's bookkeeping: phase (0 waiting for onset, 1 tracking), hand travel at which the next
+# instant is due, instants stored, hand pose at onset, and step (-1 idle, 0..slices-1 the slice to
+# score next, slices: conclude next).
+_Track = namedview("ModelBasedTrack", ["phase", "next_travel", "stored", "x0", "y0", "theta0", "step"])
+
+
 class ModelBasedEstimatorSystem(ContactEstimatorSystem):
     """The model-based estimator on the encoder stream and the hand pose.
 
@@ -459,55 +466,54 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         self._slices = int(score_slices)
         self._slice = -(-self._N // self._slices)  # particles per slice, rounded up
         c = estimator.config
-        # [phase (0 waiting, 1 tracking), next instant's travel, instants stored, onset pose (3),
-        #  step (-1 idle, 0..slices-1 the slice to score next, slices: conclude next)]
-        self._track = self.DeclareDiscreteState(np.zeros(7))
+        self._track = self.DeclareDiscreteState(np.zeros(len(_Track.get_fields())))
         self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))
         self._costs = self.DeclareDiscreteState(np.zeros(self._N))
         self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
 
     def _forget(self, context) -> None:
-        context.SetDiscreteState(int(self._track), np.zeros(7))
+        context.SetDiscreteState(int(self._track), np.zeros(len(_Track.get_fields())))
 
     def _update(self, context, discrete_state):
         q = finite_port_value(self._q_port.Eval(context), "joint_positions_measured")
         pose = planar_pose(self._pose_port.Eval(context), self._X_HB)
         q_rest = self._rest_posture(context)
-        track = context.get_discrete_state(self._track).get_value().copy()
+        track = _Track(context.get_discrete_state(self._track).get_value().copy())
         c = self._core.config
         width = self._n + 3
-        if track[0] == 0:
+        if track.phase == 0:
             if np.max(np.abs(q - q_rest)) <= self._threshold:
                 return
             particles = self._core.seed_particles(q, pose)
             discrete_state.get_mutable_vector(self._particles).SetFromVector(particles.ravel())
             discrete_state.get_mutable_vector(self._costs).SetFromVector(np.zeros(self._N))
-            track[:] = (1, c.instant_spacing, 0, *pose, -1)
-            discrete_state.get_mutable_vector(self._track).SetFromVector(track)
+            track = _Track(np.array([1, c.instant_spacing, 0, *pose, -1], dtype=float))
+            discrete_state.get_mutable_vector(self._track).SetFromVector(track[:])
             return
-        instants = context.get_discrete_state(self._instants).get_value().copy()
-        if track[6] < 0:  # idle: is the next instant due?
-            travel = float(np.linalg.norm(pose[:2] - track[3:5]))
-            if travel < track[1] or track[2] >= c.max_instants:
+        instants = context.get_discrete_state(self._instants).get_value()
+        if track.step < 0:  # idle: is the next instant due?
+            travel = float(np.linalg.norm(pose[:2] - [track.x0, track.y0]))
+            if travel < track.next_travel or track.stored >= c.max_instants:
                 return
-            stored = int(track[2])
+            stored = int(track.stored)
+            instants = instants.copy()
             instants[stored * width:(stored + 1) * width] = np.concatenate([q, pose])
-            track[1], track[2], track[6] = travel + c.instant_spacing, stored + 1, 0
+            track.next_travel, track.stored, track.step = travel + c.instant_spacing, stored + 1, 0
             discrete_state.get_mutable_vector(self._instants).SetFromVector(instants)
-        rows = instants[: int(track[2]) * width].reshape(-1, width)
+        rows = instants[: int(track.stored) * width].reshape(-1, width)
         particles = context.get_discrete_state(self._particles).get_value().reshape(-1, 3)
         costs = context.get_discrete_state(self._costs).get_value().copy()
-        step = int(track[6])
+        step = int(track.step)
         if step < self._slices:  # score one slice against the newest instant's stored posture
             part = slice(step * self._slice, min((step + 1) * self._slice, self._N))
             costs[part] += self._core.instant_cost(particles[part], rows[-1, : self._n],
                                                    rows[-1, self._n:], q_rest)
-            track[6] = step + 1
+            track.step = step + 1
             discrete_state.get_mutable_vector(self._costs).SetFromVector(costs)
         else:
             estimate = self._core.conclude(particles, costs, [(r[: self._n], r[self._n:]) for r in rows],
                                            q_rest, refine=False)
-            track[6] = -1
+            track.step = -1
             self._set_estimate(discrete_state, estimate)
-        discrete_state.get_mutable_vector(self._track).SetFromVector(track)
+        discrete_state.get_mutable_vector(self._track).SetFromVector(track[:])
