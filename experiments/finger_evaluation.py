@@ -13,9 +13,10 @@ link it names, and a point where it gives one. Tables 3-5 are histograms: rows a
 - indeterminate rate: the fraction of trials without a classification,
 
 all in percent; plus the median localisation error (mm) between a method's point and the
-ground-truth contact point at the instant it describes, where the method outputs a point, and the
-link named against the ground-truth link at the end of the push, overall and away from the knuckles
-(where the capsules of two phalanges meet and either link explains the displacements).
+ground-truth contact point at the instant it describes, where the method outputs a point; and,
+against the ground truth at the end of the push, the link named (overall and away from the
+knuckles, where the capsules of two phalanges meet and either link explains the displacements)
+and the side of the true contact's bin.
 """
 
 from __future__ import annotations
