@@ -67,7 +67,8 @@ class ModeDetectionScenario:
         batch_episodes: episodes of a task's first round (later rounds: `next_batch`).
         max_batch_episodes: most episodes of one task in one round.
         job_episodes: episodes per worker job (small enough to balance the workers).
-        max_episodes: episode budget per task (raises if the quotas are still not met).
+        max_episodes: episode budget per task; a task that reaches it stops and its missing
+            points are reported (metrics.json "quota_shortfall", the report, the headline).
         supervisor_episodes: test episodes replayed with and without the supervisor.
         rules: the labelling rules (systems/mode_labeller.py).
         supervisor: the drop-avoidance supervisor.
@@ -160,6 +161,19 @@ def check(scenario: ModeDetectionScenario) -> None:
         raise ValueError("train_quota: every quota is 0, nothing to train on")
 
 
+def check_training_points(train_modes, scenario: ModeDetectionScenario) -> None:
+    """Refuses a collection that the episode budget left with too few training points of a mode
+    for the cross-validation (the quotas themselves may fall short: metrics["quota_shortfall"])."""
+    train_modes = [str(m) for m in train_modes]
+    for mode in MODES:
+        found = train_modes.count(mode)
+        if scenario.train_quota[mode] > 0 and found < MIN_TRAIN_POINTS:
+            raise RuntimeError(
+                f"collect: {found} training points of mode {mode!r} after max_episodes = "
+                f"{scenario.max_episodes} episodes per task; the cross-validation needs {MIN_TRAIN_POINTS}"
+            )
+
+
 def run(scenario: ModeDetectionScenario, out_dir, *, record: bool = False, settings: SweepSettings | None = None):
     """Runs the reproduction into `out_dir` (reusing the chunks already there); returns it."""
     from contactkit.common.files import write_json_atomic, write_text_atomic
@@ -178,6 +192,7 @@ def run(scenario: ModeDetectionScenario, out_dir, *, record: bool = False, setti
     collection = collect(scenario, out / "chunks", settings)
     wall = time.perf_counter() - start
     arrays, stats = collection.arrays(), collection.stats
+    check_training_points(arrays["mode"][arrays["variant"] == scenario.train_variant], scenario)
     save_mode_samples(out / "dataset.npz", arrays, scenario_to_dict(scenario), scenario.seed)
     result = evaluate(arrays, scenario.train_variant, scenario.seed)
     metrics = result["metrics"]
@@ -195,6 +210,7 @@ def run(scenario: ModeDetectionScenario, out_dir, *, record: bool = False, setti
     metrics["fraction"] = scenario.fraction
     metrics["seed"] = scenario.seed
     metrics["collection"] = stats
+    metrics["quota_shortfall"] = {task: s["shortfall"] for task, s in stats.items() if s["shortfall"]}
     metrics["paper"] = PAPER
     if record:
         from pydrake.geometry import Meshcat

@@ -162,8 +162,10 @@ class Collection:
 
 
 def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Collection:
-    """Runs every task of `scenario` (quotas times `scenario.fraction`) until its quotas are met,
-    saving the chunks in `folder` (and reusing the ones already there)."""
+    """Runs every task of `scenario` (quotas times `scenario.fraction`) until its quotas are met
+    or it has run `scenario.max_episodes`, saving the chunks in `folder` (and reusing the ones
+    already there). A task stopped by the budget keeps what it found: its stats say per mode
+    how many points it lacks ("shortfall"), so a long run ends in a result that says so."""
     settings = settings or SweepSettings(jobs=scenario.n_jobs)
     store = ChunkStore(
         folder,
@@ -184,15 +186,18 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
 
         oracle, oracle_selection = OracleQuotas(tasks), []
     round_number = 0
-    while any(sum(s["need"].values()) > 0 for s in state.values()):
+
+    def unfinished(s):
+        return sum(s["need"].values()) > 0 and s["next"] < scenario.max_episodes
+
+    while any(unfinished(s) for s in state.values()):
         round_number += 1
         jobs = []
         for (v, o), s in state.items():
-            if sum(s["need"].values()) == 0:
+            if not unfinished(s):
                 continue
-            if s["next"] >= scenario.max_episodes:
-                raise RuntimeError(f"collect: {v}/{o} still needs {s['need']} after {scenario.max_episodes} episodes")
             size = next_batch(s["need"], s["detected"], s["next"], scenario.batch_episodes, scenario.max_batch_episodes)
+            size = min(size, scenario.max_episodes - s["next"])
             planned = range(s["next"], s["next"] + size)
             s["next"] += size
             for i in range(0, size, scenario.job_episodes):
@@ -218,7 +223,13 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
             if oracle is not None:
                 oracle_selection.append((job.key, oracle.take(v, o, chunk)))
     stats = {
-        f"{v}/{o}": {"episodes": s["next"], "sim_time": s["sim_time"], "ended": s["ended"], "detected": s["detected"]}
+        f"{v}/{o}": {
+            "episodes": s["next"],
+            "sim_time": s["sim_time"],
+            "ended": s["ended"],
+            "detected": s["detected"],
+            "shortfall": {m: n for m, n in s["need"].items() if n > 0},
+        }
         for (v, o), s in state.items()
     }
     oracle_stats = None if oracle is None else oracle.stats()

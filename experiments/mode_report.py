@@ -113,12 +113,22 @@ def report_markdown(metrics: dict, stats: dict, fraction: float) -> str:
         "",
         f"Wall time {metrics['collection_wall_time']:.0f} s, simulated {metrics['collection_sim_time']:.0f} s.",
         "",
+        shortfall_sentence(metrics.get("quota_shortfall", {})),
+        "",
         "| task | episodes | simulated s | episode ends | detections |",
         "|---|---|---|---|---|",
     ]
     for task, s in stats.items():
         lines.append(f"| {task} | {s['episodes']} | {s['sim_time']:.0f} | {s['ended']} | {s['detected']} |")
     return "\n".join(lines) + "\n"
+
+
+def shortfall_sentence(shortfall: dict) -> str:
+    """Whether every task met its quotas, or which points the episode budget left missing."""
+    if not shortfall:
+        return "Every task met its quotas."
+    missing = "; ".join(f"{task}: {', '.join(f'{n} {m}' for m, n in need.items())}" for task, need in shortfall.items())
+    return f"The episode budget (max_episodes) ended these tasks short of their quotas, by {missing}."
 
 
 DIFFERENCES = """Our hand is a planar Drake model (gravity in the manipulation plane, point contact,
@@ -155,4 +165,6 @@ def headline(metrics: dict) -> str:
         f"{'supervisor: drops without / with':40s} {'-':>7s} "
         f"{metrics['supervisor']['drops_without']:>3d} / {metrics['supervisor']['drops_with']:d}",
     ]
+    if metrics.get("quota_shortfall"):
+        lines.append(shortfall_sentence(metrics["quota_shortfall"]))
     return "\n".join(lines)

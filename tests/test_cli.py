@@ -154,7 +154,7 @@ def test_a_run_prints_its_headline_and_resumes_and_an_internal_error_is_one_line
     assert err.startswith("contactkit: internal error: RuntimeError: collect:") and len(err.splitlines()) == 1
     assert "--debug" in err
     assert json.loads((folder / "run.json").read_text())["status"] == "failed"
-    with pytest.raises(RuntimeError, match="still needs"):
+    with pytest.raises(RuntimeError, match="training points of mode"):
         main([*failing, "--debug"])
 
 

@@ -66,6 +66,23 @@ def test_a_resumed_collection_equals_an_uninterrupted_one(local_collection, tmp_
 
 
 @pytest.mark.slow
+def test_a_task_out_of_episodes_ends_with_its_shortfall_reported(tmp_path):
+    from contactkit.experiments.mode_report import shortfall_sentence
+
+    # 50 stucks cannot come from 6 short episodes: the budget ends the task, its points are kept.
+    scenario = _tiny_scenario(train_quota={"normal": 0, "drop": 2, "stuck": 50, "sliding": 0}, max_episodes=6)
+    collection = collect(scenario, tmp_path / "chunks", SweepSettings(jobs=1, progress=False))
+    stats = collection.stats["LPLD/cylinder_41"]
+    assert stats["episodes"] == 6 and sum(stats["ended"].values()) == 6  # 4, then 2 (not 4) to the budget
+    stucks = int(np.sum(collection.arrays()["mode"] == "stuck"))
+    assert stats["shortfall"] == {"stuck": 50 - stucks} and stucks == stats["detected"]["stuck"]
+    assert shortfall_sentence({"LPLD/cylinder_41": stats["shortfall"]}).endswith(
+        f"by LPLD/cylinder_41: {50 - stucks} stuck."
+    )
+    assert shortfall_sentence({}) == "Every task met its quotas."
+
+
+@pytest.mark.slow
 def test_chunks_of_another_seed_or_scenario_are_refused(local_collection, tmp_path):
     folder, _, _ = local_collection
     other = tmp_path / "chunks"
