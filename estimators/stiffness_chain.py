@@ -204,6 +204,14 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
     threshold (2°, Section VII-A) it reports no contact, above it `solve_contact`'s estimate.
     Build it for a chain with `from_chain`.
 
+    What it can place follows from counting: a contact on link p reaches joints 0..p, p + 1
+    torque equations, against two unknowns without friction (the normal force and s) and three
+    with it (both force components and s). So `friction=True` places contacts on link 2 and
+    beyond only: on a 3-joint chain a push on the middle link (or the first) is reported
+    indeterminate, rightly, since a stretch of points on it, and the last link at s = 0 (a
+    force through its joint), explain the displacements equally; `friction=False` places it
+    from the same two equations if the force is normal to the link.
+
     .. pydrake_system::
 
         name: StiffnessChainEstimator

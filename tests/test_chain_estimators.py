@@ -188,22 +188,40 @@ def _run(rig: Rig, duration: float) -> Rig:
 
 
 # -- a force applied to a link ----------------------------------------------------------------------
-def test_a_settled_applied_force_on_each_link_the_estimators_can_place(tmp_path):
-    """A push on link 2's surface at its middle, normal to the link at rest, ramped to 3 N over
-    0.5 s and held (the plant settles by 0.8 s); the hand is still and its pose unconnected."""
+def _applied_force_rig(tmp_path, link):
+    """The STIFF chain, its hand still and its pose unconnected, pushed on `link`'s surface at its
+    middle, normal to the link at rest, by a force ramped to 3 N over 0.5 s and held (the plant
+    settles by 0.8 s). Returns (builder, plant, chain, force, s, r) before any estimator is added."""
     builder = DiagramBuilder()
     plant, scene_graph, _ = _chain_plant(tmp_path, builder, False, STIFF)
     plant.Finalize()
     chain = CompliantChain.from_plant(plant, scene_graph, [f"j{i}" for i in range(3)])
-    link, s, r = 2, 0.5 * STIFF[2].length, STIFF[2].width / 2
+    s, r = 0.5 * STIFF[link].length, STIFF[link].width / 2
     force = ExternallyAppliedSpatialForce()
     force.body_index = plant.GetBodyByName(chain.link_names[link]).index()
     force.p_BoBq_B = [s, -r, 0.0]  # on the side facing -y of the link frame
     # Pushing along +y of the link at rest (the link's angle at rest: the sum of the rest angles).
-    theta = float(np.sum(chain.planar_angles(chain.rest_posture)))
+    theta = float(np.sum(chain.planar_angles(chain.rest_posture)[: link + 1]))
     force.F_Bq_W = SpatialForce([0, 0, 0], 3.0 * np.array([-np.sin(theta), np.cos(theta), 0.0]))
     source = builder.AddSystem(RampedForce(force, ramp=0.5))
     builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
+    return builder, plant, chain, force, s, r
+
+
+def _line_crossing(chain, q, link, s, r, force_B) -> float:
+    """Where the line of action of a force of fixed direction `force_B`, applied at (s, -r) of
+    `link`'s frame, crosses the link's centre line at posture q: s + r (d·u)/(d·n), with u, n
+    the link's axes now (the closed form's answer)."""
+    _, angles = chain.link_poses(q)
+    u = np.array([np.cos(angles[link]), np.sin(angles[link])])
+    n = np.array([-np.sin(angles[link]), np.cos(angles[link])])
+    return s + r * (force_B @ u) / (force_B @ n)
+
+
+def test_a_settled_applied_force_on_each_link_the_estimators_can_place(tmp_path):
+    """A push on link 2 (`_applied_force_rig`)."""
+    link = 2
+    builder, plant, chain, force, s, r = _applied_force_rig(tmp_path, link)
     # The empirical model, trained on the static equilibria of the same push on links 1 and 2
     # (and no push), with 0.05° of noise per joint.
     theta1 = float(np.sum(chain.planar_angles(chain.rest_posture)[:2]))
@@ -226,15 +244,8 @@ def test_a_settled_applied_force_on_each_link_the_estimators_can_place(tmp_path)
     }
     _wire(builder, plant, chain, estimators, hand_pose=False)
     rig = _run(Rig(builder.Build(), plant, chain, estimators), 0.8)
-    # The force keeps its world direction while the link turns: its line of action crosses the
-    # link's centre line (the closed form's answer) at s + r (d·u)/(d·n), u, n the link's axes now.
-    _, angles = chain.link_poses(rig.joint_positions())
-    u, n = (
-        np.array([np.cos(angles[link]), np.sin(angles[link])]),
-        np.array([-np.sin(angles[link]), np.cos(angles[link])]),
-    )
-    d = force.F_Bq_W.translational()[:2]
-    crossing = s + r * (d @ u) / (d @ n)
+    # The force keeps its world direction while the link turns.
+    crossing = _line_crossing(chain, rig.joint_positions(), link, s, r, force.F_Bq_W.translational()[:2])
     closed = rig.estimate("closed_form")
     assert closed.determinate and closed.link == link
     assert closed.distance == pytest.approx(crossing, abs=1e-6)  # measured 8e-8 m
@@ -245,7 +256,34 @@ def test_a_settled_applied_force_on_each_link_the_estimators_can_place(tmp_path)
     assert empirical.determinate and empirical.link == link and empirical.distance == s
     assert empirical.confidence > 0.5 and np.all(np.isnan(empirical.force))  # measured 0.54
     origins, angles = chain.link_poses(rig.joint_positions())
+    u = np.array([np.cos(angles[link]), np.sin(angles[link])])
+    n = np.array([-np.sin(angles[link]), np.cos(angles[link])])
     np.testing.assert_allclose(empirical.point, origins[link] + s * u - r * n, atol=1e-3)  # 1e-3 rad of posture noise
+
+
+def test_with_friction_a_push_on_the_middle_link_is_indeterminate_and_without_it_placed(tmp_path):
+    """The closed form with friction has three unknowns on link p (the force's two components and
+    the point s) and one torque equation per joint that reaches the contact (p + 1): on the
+    middle link of three, two equations for three unknowns, so a whole stretch of points (and the
+    last link with s = 0) explain the displacements: 'indeterminate'. A force normal to the link
+    (friction=False: two unknowns) is placed from the same two equations."""
+    link = 1
+    builder, plant, chain, force, s, r = _applied_force_rig(tmp_path, link)
+    estimators = {
+        "friction": StiffnessChainEstimator.from_chain(chain, RATE, friction=True),
+        "normal": StiffnessChainEstimator.from_chain(chain, RATE, friction=False),
+    }
+    estimators["normal"].set_name("closed_form_normal")
+    _wire(builder, plant, chain, estimators, hand_pose=False)
+    rig = _run(Rig(builder.Build(), plant, chain, estimators), 0.8)
+    assert np.max(np.abs(rig.joint_positions() - chain.rest_posture)) > np.deg2rad(2.0)  # a contact to place
+    assert not rig.estimate("friction").determinate
+    normal = rig.estimate("normal")
+    assert normal.determinate and normal.link == link
+    crossing = _line_crossing(chain, rig.joint_positions(), link, s, r, force.F_Bq_W.translational()[:2])
+    # The force keeps its world direction while the link turns, so it is no longer quite normal to
+    # it as the model takes it: measured 0.6 mm from the crossing (0.13 mm from the point pushed).
+    assert normal.distance == pytest.approx(crossing, abs=1e-3)
 
 
 # -- a pole ---------------------------------------------------------------------------------------------
