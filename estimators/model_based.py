@@ -44,6 +44,10 @@ from contactkit.estimators.chain import CompliantChain, make_chain_plant
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.estimators.contact_estimator_system import ContactEstimatorSystem, planar_pose
 
+# Two links' closest outline points this close (m) are one point on both bodies: far above the
+# round-off of coordinates of a metre, far below any sampling of the surface.
+_SAME_POINT = 1e-9
+
 __all__ = ["ModelBasedConfig", "ModelBasedContactEstimator", "ModelBasedEstimatorSystem", "make_chain_plant"]
 
 
@@ -283,49 +287,66 @@ class ModelBasedContactEstimator:
         return out
 
     def _project(self, p_B):
-        """For B points (N, 2) at the current posture: the closest outline points in their links'
-        frames (N, 2) and in B (N, 2), outward normals in B (N, 2), signed distances (N,;
-        negative inside) and links (N,)."""
+        """For B points (N, 2) at the current posture: the closest outline points in B (N, 2),
+        outward normals in B (N, 2), signed distances (N,; negative inside), the links (N,) and
+        the shared links (N,). Where two links' outlines meet in the same closest point (the end
+        caps of two capsules about their common joint, on the outer side of the bend) the point
+        is on both bodies: `link` is the lower and `shared` the higher of them (elsewhere
+        `shared` == `link`), whichever the round-off of their distances favours."""
         n_part = len(p_B)
-        best = np.full(n_part, np.inf)
-        link = np.zeros(n_part, dtype=int)
-        surf_link = np.zeros((n_part, 2))
-        surf = np.zeros((n_part, 2))
-        normal = np.zeros((n_part, 2))
-        signed = np.zeros(n_part)
+        gaps = np.full((self._n, n_part), np.inf)
+        surf = np.zeros((self._n, n_part, 2))
+        normal = np.zeros((self._n, n_part, 2))
+        signed = np.zeros((self._n, n_part))
         for i, shapes in enumerate(self.chain.link_shapes):
             R, o = self._R[i], self._origins[i]
             p_L = (p_B - o) @ R
             for shape in shapes:
                 s, n, d = _closest_on_outline(shape, p_L)
                 gap = np.linalg.norm(s - p_L, axis=1)
-                better = gap < best
-                best[better], link[better], signed[better] = gap[better], i, d[better]
-                surf_link[better] = s[better]
-                surf[better] = s[better] @ R.T + o
-                normal[better] = n[better] @ R.T
-        return surf_link, surf, normal, signed, link
+                better = gap < gaps[i]
+                gaps[i, better], signed[i, better] = gap[better], d[better]
+                surf[i, better] = s[better] @ R.T + o
+                normal[i, better] = n[better] @ R.T
+        on = gaps <= gaps.min(axis=0) + _SAME_POINT
+        link = np.argmax(on, axis=0)
+        shared = self._n - 1 - np.argmax(on[::-1], axis=0)
+        rows = np.arange(n_part)
+        return surf[link, rows], normal[link, rows], signed[link, rows], link, shared
 
     # -- scoring ----------------------------------------------------------------------------------
     def _score(self, particles, q, pose_B, dq):
         """Per particle [x_W, y_W, ρ]: residual (rad), gap (m), link, force and contact point in
         B (N; m). The contact is the chain's outline point closest to the obstacle's centre, the
         gap its distance from the centre less ρ (negative: penetration). The contact's Jacobian
-        is the planar chain's: column j <= link is σ_j ẑ × (c - o_j)."""
+        is the planar chain's: column j <= link is σ_j ẑ × (c - o_j). A point on two links
+        (`_project`) is a contact on either: it is scored by the better of the two fits, which
+        names its link (the lower one when they fit equally), so that no answer depends on the
+        round-off of the two distances."""
         self._set_posture(q)
-        _, surf, normal, signed, link = self._project(to_frame(pose_B, particles[:, :2]))
+        surf, normal, signed, link, shared = self._project(to_frame(pose_B, particles[:, :2]))
         gap = signed - particles[:, 2]
         r = surf[:, None, :] - self._origins[None, :, :]  # (N, n, 2): c - o_j
-        reached = np.arange(self._n)[None, :] <= link[:, None]
-        Jx = np.where(reached, -r[:, :, 1] * self._signs, 0.0)
-        Jy = np.where(reached, r[:, :, 0] * self._signs, 0.0)
         n2 = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
         tangent = np.column_stack([-n2[:, 1], n2[:, 0]])
         mu = self.config.friction
         e1, e2 = -n2 + mu * tangent, -n2 - mu * tangent
-        A1 = (Jx * e1[:, :1] + Jy * e1[:, 1:]) / self._k
-        A2 = (Jx * e2[:, :1] + Jy * e2[:, 1:]) / self._k
-        alpha, residual = _nnls_two(A1, A2, np.broadcast_to(dq, A1.shape))
+
+        def fit(rows, on_link):
+            reached = np.arange(self._n)[None, :] <= on_link[:, None]
+            Jx = np.where(reached, -r[rows, :, 1] * self._signs, 0.0)
+            Jy = np.where(reached, r[rows, :, 0] * self._signs, 0.0)
+            A1 = (Jx * e1[rows, :1] + Jy * e1[rows, 1:]) / self._k
+            A2 = (Jx * e2[rows, :1] + Jy * e2[rows, 1:]) / self._k
+            return _nnls_two(A1, A2, np.broadcast_to(dq, A1.shape))
+
+        alpha, residual = fit(slice(None), link)
+        both = np.flatnonzero(shared != link)
+        if len(both):
+            alpha_s, residual_s = fit(both, shared[both])
+            better = residual_s < residual[both]
+            take = both[better]
+            alpha[take], residual[take], link[take] = alpha_s[better], residual_s[better], shared[take]
         force = alpha[:, :1] * e1 + alpha[:, 1:] * e2
         return residual, gap, link, force, surf
 
@@ -340,7 +361,7 @@ class ModelBasedContactEstimator:
         every radius ρ of `config.obstacle_radii`, the centre of an obstacle of radius ρ touching
         the chain there."""
         s_B = self._surface_in_B(samples)
-        normal = self._project(s_B)[2]
+        normal = self._project(s_B)[1]
         return np.vstack(
             [
                 np.column_stack([from_frame(pose_B, s_B + rho * normal), np.full(len(s_B), rho)])
@@ -394,7 +415,7 @@ class ModelBasedContactEstimator:
         # mass near the winner, not of the total), which spares projecting most of them.
         w = np.exp(-0.5 * (costs - costs.min()) / len(instants))
         weighty = np.flatnonzero(w > 1e-9)
-        touching_B = self._project(to_frame(pose_end, particles[weighty, :2]))[1]
+        touching_B = self._project(to_frame(pose_end, particles[weighty, :2]))[0]
         close = np.linalg.norm(touching_B - contact_B, axis=1) <= c.confidence_radius
         confidence = float(w[weighty][close].sum() / w.sum()) if w.sum() > 0 else 0.0
         p = int(link[0])

@@ -9,7 +9,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from scipy.optimize import nnls
 
-from contactkit.common.planar import from_frame
+from contactkit.common.planar import cross2, from_frame
 from contactkit.estimators.model_based import (
     ModelBasedConfig,
     ModelBasedEstimatorSystem,
@@ -68,6 +68,36 @@ def test_a_particles_gap_is_the_discs_distance_from_the_finger(rho):
     expected = np.linalg.norm(centre - (a + t * (b - a))) - GEOMETRY.shapes_at(q)[3].radius - rho
     cost = ESTIMATOR.instant_cost(np.array([[*centre, rho]]), q, np.zeros(3), q)
     assert np.sqrt(cost[0]) * ESTIMATOR.config.gap_std == pytest.approx(abs(expected), abs=1e-9)
+
+
+@pytest.mark.parametrize("on_child", [False, True])
+def test_a_point_on_two_knuckle_caps_is_scored_as_a_contact_on_either(on_child):
+    """MF3's and MF2's capsules end in caps about MFJ2: on the outer side of the bend a point of
+    both. A force there on MF2 loads MFJ2 by its friction, one on MF3 does not; either way the
+    particle touching there fits Δq exactly (its score is its gap alone) and is given the link
+    that carries the force, whichever link's distance the round-off makes the smaller."""
+    q = Q0 + np.deg2rad([0.0, 2.0, 20.0, 0.0])
+    origins, angles = GEOMETRY.link_poses(q)
+    bisector = np.array([np.sin(angles[1]) + np.sin(angles[2]), -np.cos(angles[1]) - np.cos(angles[2])])
+    outward = bisector / np.linalg.norm(bisector)  # the dorsal side, where the bend is convex
+    point = origins[2] + shadow_finger.PHALANX_RADIUS * outward
+    tangent = np.array([-outward[1], outward[0]])
+    force = 2.0 * (-outward + 0.2 * tangent)  # inside the 0.3 friction cone
+    link = 2 if on_child else 1
+    tau = np.array([cross2(point - origins[i], force) if i <= link else 0.0 for i in range(4)])
+    q_rest = q - tau / K
+    rho = 0.01
+    centre = point + rho * outward
+    ESTIMATOR._set_posture(q)
+    _, _, _, lower, shared = ESTIMATOR._project(centre[None, :])
+    assert (lower[0], shared[0]) == (1, 2)
+    residual, gap, fitted_link, fitted_force, _ = ESTIMATOR._score(
+        np.array([[*centre, rho]]), q, np.zeros(3), q - q_rest
+    )
+    # residuals from the expanded quadratic: round-off of 1e-10 rad
+    assert residual[0] == pytest.approx(0.0, abs=1e-8) and gap[0] == pytest.approx(0.0, abs=1e-12)
+    assert fitted_link[0] == link
+    np.testing.assert_allclose(fitted_force[0], force, rtol=1e-9)
 
 
 def test_noise_free_collisions_at_the_ten_locations():
