@@ -44,8 +44,9 @@ from contactkit.estimators.chain import CompliantChain, make_chain_plant
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.estimators.contact_estimator_system import ContactEstimatorSystem, planar_pose
 
-# Two links' closest outline points this close (m) are one point on both bodies: far above the
-# round-off of coordinates of a metre, far below any sampling of the surface.
+# Distances below this (m) are zero: two links' closest outline points this close are one point
+# on both bodies, and a point this close to an outline's core takes the edge's normal. Far above
+# the round-off of coordinates of a metre, far below any sampling of the surface.
 _SAME_POINT = 1e-9
 
 __all__ = ["ModelBasedConfig", "ModelBasedContactEstimator", "ModelBasedEstimatorSystem", "make_chain_plant"]
@@ -106,8 +107,8 @@ class ModelBasedConfig:
 def _nnls_two(A1, A2, b):
     """Vectorised min ||α1 A1 + α2 A2 − b||², α >= 0, for N problems: A1, A2, b of shape (N, n).
 
-    Enumerates the active sets {1, 2}, {1}, {2}, {} and keeps the best feasible one: exact.
-    Returns α (N, 2) and the residual norms (N,).
+    Enumerates the active sets {1, 2}, {1}, {2}, {} and keeps the best feasible one (the first
+    of equals, in that order): exact. Returns α (N, 2) and the residual norms (N,).
     """
     g11 = np.einsum("ij,ij->i", A1, A1)
     g12 = np.einsum("ij,ij->i", A1, A2)
@@ -116,40 +117,38 @@ def _nnls_two(A1, A2, b):
     h2 = np.einsum("ij,ij->i", A2, b)
     bb = np.einsum("ij,ij->i", b, b)
     det = g11 * g22 - g12 * g12
-    with np.errstate(divide="ignore", invalid="ignore"):
-        both = np.stack([(h1 * g22 - g12 * h2) / det, (g11 * h2 - g12 * h1) / det], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        x1, x2 = (h1 * g22 - g12 * h2) / det, (g11 * h2 - g12 * h1) / det
         one = np.where(g11 > 0, np.maximum(h1 / g11, 0.0), 0.0)
         two = np.where(g22 > 0, np.maximum(h2 / g22, 0.0), 0.0)
-    zeros = np.zeros_like(one)
-    options = [both, np.stack([one, zeros], 1), np.stack([zeros, two], 1), np.zeros_like(both)]
-    best_alpha = np.zeros_like(both)
-    best_cost = np.full(len(b), np.inf)
-    for alpha in options:
-        feasible = np.all(np.isfinite(alpha), axis=1) & np.all(alpha >= 0.0, axis=1)
-        a = np.where(feasible[:, None], alpha, 0.0)  # infeasible rows: no inf·0 below
-        cost = (
-            a[:, 0] ** 2 * g11
-            + 2 * a[:, 0] * a[:, 1] * g12
-            + a[:, 1] ** 2 * g22
-            - 2 * (a[:, 0] * h1 + a[:, 1] * h2)
-            + bb
-        )
-        better = feasible & (cost < best_cost)
-        best_alpha[better], best_cost[better] = alpha[better], cost[better]
-    return best_alpha, np.sqrt(np.maximum(best_cost, 0.0))
+        both = np.isfinite(x1) & np.isfinite(x2) & (x1 >= 0.0) & (x2 >= 0.0)
+        a1, a2 = np.where(both, x1, 0.0), np.where(both, x2, 0.0)  # infeasible rows: no inf·0 below
+        best = np.where(both, a1**2 * g11 + 2 * a1 * a2 * g12 + a2**2 * g22 - 2 * (a1 * h1 + a2 * h2) + bb, np.inf)
+    alpha1, alpha2 = a1, a2
+    for c1, c2, cost in (
+        (one, 0.0, one**2 * g11 - 2 * (one * h1) + bb),
+        (0.0, two, two**2 * g22 - 2 * (two * h2) + bb),
+        (0.0, 0.0, bb),
+    ):
+        better = cost < best
+        best = np.where(better, cost, best)
+        alpha1, alpha2 = np.where(better, c1, alpha1), np.where(better, c2, alpha2)
+    return np.column_stack([alpha1, alpha2]), np.sqrt(np.maximum(best, 0.0))
 
 
-def _outline_samples(shape: RoundedPolygon, spacing: float) -> np.ndarray:
-    """Points (N, 2) about `spacing` apart on a rounded polygon's outline, in its frame.
+def _outline_samples(shape: RoundedPolygon, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points (N, 2) about `spacing` apart on a rounded polygon's outline and the outward normals
+    there (N, 2), in its frame.
 
     A capsule: both straight sides, ends included, and the two half circles without their ends;
-    a polygon: each edge from its first vertex; a disc: the circle.
+    a polygon: each edge from its first vertex (with the edge's normal); a disc: the circle.
     """
     v, r = shape.vertices, shape.radius
     if len(v) == 2 and np.all(v[0] == v[1]):
         count = max(int(np.ceil(2 * np.pi * r / spacing)), 8)
         a = np.linspace(0.0, 2 * np.pi, count, endpoint=False)[:, None]
-        return v[0] + r * np.hstack([np.cos(a), np.sin(a)])
+        normals = np.hstack([np.cos(a), np.sin(a)])
+        return v[0] + r * normals, normals
     if len(v) == 2:
         d = v[1] - v[0]
         length = float(np.linalg.norm(d))
@@ -159,14 +158,16 @@ def _outline_samples(shape: RoundedPolygon, spacing: float) -> np.ndarray:
         n_side = max(int(np.ceil(length / spacing)), 1)
         z = np.linspace(-length / 2, length / 2, n_side + 1)[:, None]
         pts = [centre + sign * r * perp + z * u for sign in (1.0, -1.0)]
+        normals = [np.tile(sign * perp, (len(z), 1)) for sign in (1.0, -1.0)]
         if r > 0.0:
             n_arc = max(int(np.ceil(np.pi * r / spacing)), 4)
             a = np.linspace(0.0, np.pi, n_arc + 1)[1:-1, None]
             for sign in (1.0, -1.0):
                 along = (sign * np.sin(a)) * r + sign * length / 2
                 pts.append(centre + along * u + (np.cos(a) * r) * perp)
-        return np.vstack(pts)
-    pts = []
+                normals.append((sign * np.sin(a)) * u + np.cos(a) * perp)
+        return np.vstack(pts), np.vstack(normals)
+    pts, normals = [], []
     for k in range(len(v)):
         a, b = v[k], v[(k + 1) % len(v)]
         e = b - a
@@ -174,46 +175,102 @@ def _outline_samples(shape: RoundedPolygon, spacing: float) -> np.ndarray:
         count = max(int(np.ceil(np.linalg.norm(e) / spacing)), 1)
         t = np.linspace(0.0, 1.0, count, endpoint=False)[:, None]
         pts.append(a + t * e + r * normal)
+        normals.append(np.tile(normal, (count, 1)))
         if r > 0.0:  # the arc about vertex b, from this edge's normal to the next one's
             f = v[(k + 2) % len(v)] - b
             turn = np.arctan2(cross2(e, f), e @ f)
             n_arc = max(int(np.ceil(abs(turn) * r / spacing)), 1)
             a0 = np.arctan2(normal[1], normal[0])
             angles = a0 + turn * np.linspace(0.0, 1.0, n_arc, endpoint=False)[1:, None]
-            pts.append(b + r * np.hstack([np.cos(angles), np.sin(angles)]))
-    return np.vstack(pts)
+            normals.append(np.hstack([np.cos(angles), np.sin(angles)]))
+            pts.append(b + r * normals[-1])
+    return np.vstack(pts), np.vstack(normals)
 
 
-def _closest_on_outline(shape: RoundedPolygon, p: np.ndarray):
-    """For points p (N, 2) in the shape's frame: the closest outline points (N, 2), the outward
-    normals there (N, 2) and the signed distances (N,; negative inside)."""
-    v, r = shape.vertices, shape.radius
-    closed = len(v) >= 3
-    edges = [(v[k], v[(k + 1) % len(v)]) for k in range(len(v))] if closed else [(v[0], v[1])]
-    best = np.full(len(p), np.inf)
-    core = np.zeros_like(p)
-    edge_normal = np.zeros_like(p)
-    inside = np.ones(len(p), dtype=bool)
-    for a, b in edges:
-        ab = b - a
-        denom = float(ab @ ab)
-        t = np.zeros(len(p)) if denom == 0.0 else np.clip((p - a) @ ab / denom, 0.0, 1.0)
-        c = a + t[:, None] * ab
-        dist = np.linalg.norm(p - c, axis=1)
-        better = dist < best
-        best[better], core[better] = dist[better], c[better]
-        length = math.sqrt(denom)
-        normal = np.array([ab[1], -ab[0]]) / length if length > 0 else np.array([1.0, 0.0])
-        edge_normal[better] = normal
-        inside &= cross2(ab, p - a) >= 0.0
-    inside &= closed
-    d = p - core
-    with np.errstate(divide="ignore", invalid="ignore"):
-        n = np.where((best > 0.0)[:, None], d / best[:, None], edge_normal)
-    n = np.where(inside[:, None], edge_normal, n)
-    surface = core + r * n
-    signed = np.einsum("ij,ij->i", p - surface, n)
-    return surface, n, signed
+class _Outlines:
+    """Every outline of a chain's links as one table of edges (a closed polygon has one per side;
+    a capsule, or a disc of zero length, one), so that the closest outline point to many points
+    is found for every shape at once: the particles are projected at every instant."""
+
+    def __init__(self, link_shapes: tuple[tuple[RoundedPolygon, ...], ...]):
+        self.num_links = len(link_shapes)
+        a, ab, normal, edge_link, table = [], [], [], [], []
+        self.shape_link, self.radius, self.closed = [], [], []
+        for i, shapes in enumerate(link_shapes):
+            for shape in shapes:
+                v = shape.vertices
+                closed = len(v) >= 3
+                ends = [(v[k], v[(k + 1) % len(v)]) for k in range(len(v))] if closed else [(v[0], v[1])]
+                table.append([])
+                for start, end in ends:
+                    e = end - start
+                    length = math.sqrt(float(e @ e))
+                    table[-1].append(len(a))
+                    a.append(start)
+                    ab.append(e)
+                    normal.append(np.array([e[1], -e[0]]) / length if length > 0 else np.array([1.0, 0.0]))
+                    edge_link.append(i)
+                self.shape_link.append(i)
+                self.radius.append(shape.radius)
+                self.closed.append(closed)
+        self.a, self.ab, self.normal = np.array(a), np.array(ab), np.array(normal)
+        self.edge_link = np.array(edge_link)
+        self.denom = np.einsum("ej,ej->e", self.ab, self.ab)
+        self.shape_link = np.array(self.shape_link)
+        self.radius, self.closed = np.array(self.radius), np.array(self.closed)
+        # Each shape's edges and each link's shapes, padded with repeats of the first (the first
+        # of equals is the one kept, so a repeat is never chosen).
+        width = max(len(t) for t in table)
+        self.edges_of = np.array([t + [t[0]] * (width - len(t)) for t in table])
+        per_link = [np.flatnonzero(self.shape_link == i).tolist() for i in range(self.num_links)]
+        width = max(len(t) for t in per_link)
+        self.shapes_of = np.array([t + [t[0]] * (width - len(t)) for t in per_link])
+
+    def project(self, p_B, R, origins):
+        """For points p_B (N, 2) with the links at rotations R (n, 2, 2) and origins (n, 2) in B:
+        the closest outline points (N, 2), outward normals (N, 2), signed distances (N,;
+        negative inside), the links and the shared links (N,), as `_project` documents."""
+        # The edges placed in B: distances and the sides of edges do not depend on the frame.
+        Re = R[self.edge_link]
+        a = np.einsum("ekj,ej->ek", Re, self.a) + origins[self.edge_link]
+        ab = np.einsum("ekj,ej->ek", Re, self.ab)
+        abx, aby = ab[:, :1], ab[:, 1:]
+        diff_x = p_B[None, :, 0] - a[:, :1]  # (E, N)
+        diff_y = p_B[None, :, 1] - a[:, 1:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (diff_x * abx + diff_y * aby) / self.denom[:, None]
+        t = np.where(self.denom[:, None] == 0.0, 0.0, np.clip(t, 0.0, 1.0))
+        dx = diff_x - t * abx
+        dy = diff_y - t * aby
+        dist = np.sqrt(dx * dx + dy * dy)
+        outside = abx * diff_y - aby * diff_x < 0.0
+        n_points = len(p_B)
+        # Per shape: its closest edge (the first of equals) and whether the point is inside it.
+        per_edge = dist[self.edges_of]  # (H, width, N)
+        edge = np.argmin(per_edge, axis=1)
+        best = np.take_along_axis(per_edge, edge[:, None, :], axis=1)[:, 0]
+        inside = ~np.any(outside[self.edges_of], axis=1) & self.closed[:, None]
+        r = self.radius[:, None]
+        signed = np.where(inside, -(best + r), best - r)
+        gap = np.abs(signed)
+        # Per link, its closest shape; per point, the closest links.
+        per_shape = gap[self.shapes_of]  # (n, width, N)
+        choice = self.shapes_of[np.arange(self.num_links)[:, None], np.argmin(per_shape, axis=1)]
+        gaps = np.min(per_shape, axis=1)
+        on = gaps <= gaps.min(axis=0) + _SAME_POINT
+        link = np.argmax(on, axis=0)
+        shared = self.num_links - 1 - np.argmax(on[::-1], axis=0)
+        # The chosen shape's closest point and normal.
+        cols = np.arange(n_points)
+        h = choice[link, cols]
+        e = self.edges_of[h, edge[h, cols]]
+        core = a[e] + t[e, cols][:, None] * ab[e]
+        d = p_B - core
+        edge_normal = np.einsum("nkj,nj->nk", Re[e], self.normal[e])
+        b = best[h, cols]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            n = np.where(((b > _SAME_POINT) & ~inside[h, cols])[:, None], d / b[:, None], edge_normal)
+        return core + self.radius[h][:, None] * n, n, signed[h, cols], link, shared
 
 
 class ModelBasedContactEstimator:
@@ -255,16 +312,21 @@ class ModelBasedContactEstimator:
         self._signs = np.asarray(chain.joint_signs, dtype=float)
         self._origins = np.zeros((self._n, 2))
         self._R = np.tile(np.eye(2), (self._n, 1, 1))
+        self._posture = None
+        self._outlines = _Outlines(chain.link_shapes)
         self._coarse = self._samples(c.spacing)
         self._fine = self._samples(c.refine_spacing)
 
     def _samples(self, spacing):
-        owners, points = [], []
+        """Outline samples of every link in its frame: (owners (N,), points (N, 2), normals (N, 2))."""
+        owners, points, normals = [], [], []
         for i, shapes in enumerate(self.chain.link_shapes):
-            s = np.vstack([_outline_samples(shape, spacing) for shape in shapes])
-            owners.append(np.full(len(s), i))
-            points.append(s)
-        return np.concatenate(owners), np.vstack(points)
+            for shape in shapes:
+                p, n = _outline_samples(shape, spacing)
+                owners.append(np.full(len(p), i))
+                points.append(p)
+                normals.append(n)
+        return np.concatenate(owners), np.vstack(points), np.vstack(normals)
 
     @property
     def num_particles(self) -> int:
@@ -272,19 +334,23 @@ class ModelBasedContactEstimator:
 
     # -- frames ---------------------------------------------------------------------------------
     def _set_posture(self, q):
-        """Every link frame's origin and rotation in B at joint positions q."""
+        """Every link frame's origin and rotation in B at joint positions q (kept while q is the
+        same: every slice of an instant is scored at one posture)."""
+        if self._posture is not None and np.array_equal(self._posture, q):
+            return
         self._origins, angles = self.chain.link_poses(q)
+        self._posture = np.array(q, dtype=float)
         c, s = np.cos(angles), np.sin(angles)
         self._R = np.stack([np.stack([c, -s], axis=1), np.stack([s, c], axis=1)], axis=1)
 
-    def _surface_in_B(self, samples) -> np.ndarray:
-        """B points (N, 2) of link-frame samples at the current posture."""
-        owners, points = samples
-        out = np.zeros((len(points), 2))
-        for i in range(self._n):
-            sel = owners == i
-            out[sel] = points[sel] @ self._R[i].T + self._origins[i]
-        return out
+    def _surface_in_B(self, samples) -> tuple[np.ndarray, np.ndarray]:
+        """B points and outward normals (N, 2) of link-frame samples at the current posture."""
+        owners, points, normals = samples
+        R = self._R[owners]
+        return (
+            np.einsum("nj,nkj->nk", points, R) + self._origins[owners],
+            np.einsum("nj,nkj->nk", normals, R),
+        )
 
     def _project(self, p_B):
         """For B points (N, 2) at the current posture: the closest outline points in B (N, 2),
@@ -292,27 +358,8 @@ class ModelBasedContactEstimator:
         the shared links (N,). Where two links' outlines meet in the same closest point (the end
         caps of two capsules about their common joint, on the outer side of the bend) the point
         is on both bodies: `link` is the lower and `shared` the higher of them (elsewhere
-        `shared` == `link`), whichever the round-off of their distances favours."""
-        n_part = len(p_B)
-        gaps = np.full((self._n, n_part), np.inf)
-        surf = np.zeros((self._n, n_part, 2))
-        normal = np.zeros((self._n, n_part, 2))
-        signed = np.zeros((self._n, n_part))
-        for i, shapes in enumerate(self.chain.link_shapes):
-            R, o = self._R[i], self._origins[i]
-            p_L = (p_B - o) @ R
-            for shape in shapes:
-                s, n, d = _closest_on_outline(shape, p_L)
-                gap = np.linalg.norm(s - p_L, axis=1)
-                better = gap < gaps[i]
-                gaps[i, better], signed[i, better] = gap[better], d[better]
-                surf[i, better] = s[better] @ R.T + o
-                normal[i, better] = n[better] @ R.T
-        on = gaps <= gaps.min(axis=0) + _SAME_POINT
-        link = np.argmax(on, axis=0)
-        shared = self._n - 1 - np.argmax(on[::-1], axis=0)
-        rows = np.arange(n_part)
-        return surf[link, rows], normal[link, rows], signed[link, rows], link, shared
+        `shared` == `link`), whichever of them the round-off of their distances favours."""
+        return self._outlines.project(p_B, self._R, self._origins)
 
     # -- scoring ----------------------------------------------------------------------------------
     def _score(self, particles, q, pose_B, dq):
@@ -326,18 +373,20 @@ class ModelBasedContactEstimator:
         self._set_posture(q)
         surf, normal, signed, link, shared = self._project(to_frame(pose_B, particles[:, :2]))
         gap = signed - particles[:, 2]
-        r = surf[:, None, :] - self._origins[None, :, :]  # (N, n, 2): c - o_j
+        rx = surf[:, :1] - self._origins[None, :, 0]  # (N, n): c - o_j
+        ry = surf[:, 1:] - self._origins[None, :, 1]
         n2 = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
         tangent = np.column_stack([-n2[:, 1], n2[:, 0]])
         mu = self.config.friction
         e1, e2 = -n2 + mu * tangent, -n2 - mu * tangent
+        # K⁻¹ J_cᵀ e for both cone edges, every joint (column j: σ_j (c - o_j) × e / k_j).
+        M1 = (rx * e1[:, 1:] - ry * e1[:, :1]) * self._signs / self._k
+        M2 = (rx * e2[:, 1:] - ry * e2[:, :1]) * self._signs / self._k
+        joints = np.arange(self._n)[None, :]
 
         def fit(rows, on_link):
-            reached = np.arange(self._n)[None, :] <= on_link[:, None]
-            Jx = np.where(reached, -r[rows, :, 1] * self._signs, 0.0)
-            Jy = np.where(reached, r[rows, :, 0] * self._signs, 0.0)
-            A1 = (Jx * e1[rows, :1] + Jy * e1[rows, 1:]) / self._k
-            A2 = (Jx * e2[rows, :1] + Jy * e2[rows, 1:]) / self._k
+            reached = joints <= on_link[:, None]
+            A1, A2 = np.where(reached, M1[rows], 0.0), np.where(reached, M2[rows], 0.0)
             return _nnls_two(A1, A2, np.broadcast_to(dq, A1.shape))
 
         alpha, residual = fit(slice(None), link)
@@ -360,8 +409,7 @@ class ModelBasedContactEstimator:
         """Particles [x_W, y_W, ρ] (N·R, 3): for every surface sample at the current posture and
         every radius ρ of `config.obstacle_radii`, the centre of an obstacle of radius ρ touching
         the chain there."""
-        s_B = self._surface_in_B(samples)
-        normal = self._project(s_B)[1]
+        s_B, normal = self._surface_in_B(samples)
         return np.vstack(
             [
                 np.column_stack([from_frame(pose_B, s_B + rho * normal), np.full(len(s_B), rho)])
