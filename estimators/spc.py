@@ -23,11 +23,12 @@ explains the measured displacements (least squares over the 2-D force, weighted 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.math import RigidTransform
 
-from contactkit.common.planar import RoundedPolygon, capsule, pose_to_matrix, signed_distance, to_frame
+from contactkit.common.planar import RoundedPolygon, capsule, pose_to_matrix, rotation, to_frame
 from contactkit.common.validation import as_index, as_positive_vector, as_scalar, as_vector
 from contactkit.estimators.chain import CompliantChain
 from contactkit.estimators.contact_estimate import ContactEstimate
@@ -135,14 +136,47 @@ def capsule_outline_intersections(a0, b0, a1, b1, radius):
     return outline_intersections(capsule(a0, b0, radius), capsule(a1, b1, radius))
 
 
-def _world_outlines(geometry: CompliantChain, q, pose_B) -> list[RoundedPolygon]:
-    """Every link outline and then every base outline of the chain, in the world plane."""
+class _Placed(NamedTuple):
+    """A rounded polygon's vertices placed in the world and its radius, unchecked: SPC places
+    every outline twice per increment from vertices a CompliantChain has already checked."""
+
+    vertices: np.ndarray
+    radius: float
+
+
+def _world_outlines(geometry: CompliantChain, q, pose_B) -> list[_Placed]:
+    """Every link outline and then every base outline of the chain, in the world plane (the
+    arithmetic of `CompliantChain.shapes_at` and `RoundedPolygon.transformed`)."""
     T = pose_to_matrix(pose_B)
-    return [shape.transformed(T) for shape in [*geometry.shapes_at(q), *geometry.base_shapes]]
+    R, t = T[:2, :2].T, T[:2, 2]
+    origins, angles = geometry.link_poses(q)
+    placed = []
+    for shapes, origin, angle in zip(geometry.link_shapes, origins, angles):
+        R_link = rotation(angle).T
+        placed += [_Placed((shape.vertices @ R_link + origin) @ R + t, shape.radius) for shape in shapes]
+    return placed + [_Placed(shape.vertices @ R + t, shape.radius) for shape in geometry.base_shapes]
 
 
-def _inside_another_shape(p, index, outlines, tol=1e-7) -> bool:
-    return any(signed_distance(p, shape) < -tol for other, shape in enumerate(outlines) if other != index)
+def _signed_distances(points: np.ndarray, outline: _Placed) -> np.ndarray:
+    """Signed distances (P,; negative inside) of points (P, 2) to a placed outline's boundary,
+    as `planar.signed_distance` computes them one by one."""
+    v, r = outline.vertices, outline.radius
+    edges = [(v[0], v[1])] if len(v) == 2 else [(v[i], v[(i + 1) % len(v)]) for i in range(len(v))]
+    core = np.full(len(points), np.inf)
+    sides = []
+    for a, b in edges:
+        ab = b - a
+        denom = float(ab @ ab)
+        d = points - a
+        t = np.zeros(len(points)) if denom == 0.0 else np.clip((d[:, 0] * ab[0] + d[:, 1] * ab[1]) / denom, 0.0, 1.0)
+        gap = points - (a + t[:, None] * ab)
+        core = np.minimum(core, np.sqrt(gap[:, 0] ** 2 + gap[:, 1] ** 2))
+        sides.append(ab[0] * d[:, 1] - ab[1] * d[:, 0])
+    if len(v) > 2:
+        sides = np.array(sides)
+        inside = np.all(sides >= 0, axis=0) | np.all(sides <= 0, axis=0)
+        core = np.where(inside, -core, core)
+    return core - r
 
 
 def spc_candidates(geometry: CompliantChain, q_onset, pose_onset, q_now, pose_now, motion_W):
@@ -157,12 +191,21 @@ def spc_candidates(geometry: CompliantChain, q_onset, pose_onset, q_now, pose_no
     n = geometry.num_links
     before = _world_outlines(geometry, as_vector(q_onset, "q_onset", n), as_vector(pose_onset, "pose_onset", 3))
     after = _world_outlines(geometry, as_vector(q_now, "q_now", n), as_vector(pose_now, "pose_now", 3))
-    found = []
-    for index, link in enumerate(geometry.shape_links):
-        for point, normal in outline_intersections(before[index], after[index]):
-            if normal @ motion > 0.0 and not _inside_another_shape(point, index, before):
-                found.append((link, point))
-    return found
+    hits = [
+        (index, link, point)
+        for index, link in enumerate(geometry.shape_links)
+        for point, normal in outline_intersections(before[index], after[index])
+        if normal @ motion > 0.0
+    ]
+    if not hits:
+        return []
+    # On the outer surface: not inside another outline at onset (1e-7 m: round-off).
+    points = np.array([point for _, _, point in hits])
+    owner = np.array([index for index, _, _ in hits])
+    hidden = np.zeros(len(hits), dtype=bool)
+    for other, outline in enumerate(before):
+        hidden |= (owner != other) & (_signed_distances(points, outline) < -1e-7)
+    return [(link, point) for (_, link, point), h in zip(hits, hidden) if not h]
 
 
 def stiffness_residual(geometry: CompliantChain, q, dq, stiffness, link: int, point_B) -> tuple[float, np.ndarray]:
@@ -171,7 +214,11 @@ def stiffness_residual(geometry: CompliantChain, q, dq, stiffness, link: int, po
     Weighted least squares of k_i·dq_i = (c - o_i) × F over i <= link (rows beyond must be zero),
     weights 1/k_i. Returns (residual in rad, force in N).
     """
-    origins, _ = geometry.link_poses(q)
+    return _stiffness_residual(geometry.link_poses(q)[0], dq, stiffness, link, point_B)
+
+
+def _stiffness_residual(origins, dq, stiffness, link: int, point_B) -> tuple[float, np.ndarray]:
+    """`stiffness_residual` with the joint origins o_i (n, 2) at q given."""
     k = np.asarray(stiffness, dtype=float)
     r = point_B - origins[: link + 1]  # c - o_i
     A = np.column_stack([-r[:, 1], r[:, 0]]) / k[: link + 1, None]
@@ -206,9 +253,10 @@ def spc_increment(
     if not candidates:
         return None
     scored = []
+    origins = geometry.link_poses(q_now)[0]
     for cand_link, point_W in candidates:
         point_B = to_frame(pose_now, point_W)
-        residual, force = stiffness_residual(geometry, q_now, dq, stiffness, cand_link, point_B)
+        residual, force = _stiffness_residual(origins, dq, stiffness, cand_link, point_B)
         scored.append((residual, cand_link, point_B, force))
     residual, best_link, point_B, force = min(scored, key=lambda item: item[0])
     distance, _ = geometry.link_coordinates(q_now, best_link, point_B)
