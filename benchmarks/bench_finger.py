@@ -66,35 +66,55 @@ def estimator_costs(figures):
     simulator = Simulator(builder.Build())
     simulator.AdvanceTo(0.1)
     seconds = 20.0
-    started = time.perf_counter()
+    started, started_cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(0.1 + seconds)
     figures["stiffness_chain_update_in_diagram_us"] = 1e6 * (time.perf_counter() - started) / (seconds * rate)
+    figures["stiffness_chain_update_in_diagram_cpu_us"] = 1e6 * (time.process_time() - started_cpu) / (seconds * rate)
 
 
 def _update_cost_in_diagram(make_system, q_path, pose_path, rate, seconds=4.0, replays=5):
-    """(mean, worst) µs per update of an estimator LeafSystem fed a recorded collision (inputs
-    changed every update, so each update does its real work), inside a Simulator. The collision is
-    replayed `replays` times through a fresh system; worst is the median over the replays of each
-    one's slowest update, so that one scheduler hiccup of the machine does not make the figure."""
-    times, worst = [], []
+    """Per update of an estimator LeafSystem fed a recorded collision (inputs changed every
+    update, so each update does its real work), inside a Simulator: (mean, worst) µs of wall time
+    and of this process's CPU time, which the machine's other processes disturb less. The
+    collision is replayed `replays` times through a fresh system; worst is the median over the
+    replays of each one's slowest update, so that one scheduler hiccup does not make the figure."""
+    wall, cpu, wall_worst, cpu_worst = [], [], [], []
     for _ in range(replays):
         system = make_system()
         context = system.CreateDefaultContext()
         simulator = Simulator(system, context)
         q_port = system.GetInputPort("joint_positions_measured")
         pose_port = system.GetInputPort("hand_pose_measured") if system.HasInputPort("hand_pose_measured") else None
-        replay = []
+        replay_wall, replay_cpu = [], []
         for k in range(int(seconds * rate)):
             i = min(k, len(q_path) - 1)
             q_port.FixValue(context, q_path[i])
             if pose_port is not None:
                 pose_port.FixValue(context, pose_path[i])
-            started = time.perf_counter()
+            started, started_cpu = time.perf_counter(), time.process_time()
             simulator.AdvanceTo((k + 1) / rate)
-            replay.append(time.perf_counter() - started)
-        times += replay
-        worst.append(max(replay))
-    return 1e6 * float(np.mean(times)), 1e6 * float(np.median(worst))
+            replay_cpu.append(time.process_time() - started_cpu)
+            replay_wall.append(time.perf_counter() - started)
+        wall += replay_wall
+        cpu += replay_cpu
+        wall_worst.append(max(replay_wall))
+        cpu_worst.append(max(replay_cpu))
+    return {
+        "us": 1e6 * float(np.mean(wall)),
+        "max_us": 1e6 * float(np.median(wall_worst)),
+        "cpu_us": 1e6 * float(np.mean(cpu)),
+        "cpu_max_us": 1e6 * float(np.median(cpu_worst)),
+    }
+
+
+def cpu_per_call(fn, repeat: int, warmup: int = 3) -> float:
+    """Mean CPU seconds of this process per call of `fn()` over `repeat` calls after `warmup`."""
+    for _ in range(warmup):
+        fn()
+    started = time.process_time()
+    for _ in range(repeat):
+        fn()
+    return (time.process_time() - started) / repeat
 
 
 def spc_and_model_based_costs(figures):
@@ -116,8 +136,14 @@ def spc_and_model_based_costs(figures):
     figures["spc_contact_per_collision_ms"] = 1e3 * time_per_call(
         lambda: spc_contact(geometry, record.q, record.hand_pose, record.q_rest, sf.STIFFNESS), 20
     )
+    figures["spc_contact_per_collision_cpu_ms"] = 1e3 * cpu_per_call(
+        lambda: spc_contact(geometry, record.q, record.hand_pose, record.q_rest, sf.STIFFNESS), 20
+    )
     core = shadow_finger_model_based(sf.STIFFNESS)
     figures["model_based_per_collision_ms"] = 1e3 * time_per_call(
+        lambda: core.estimate_trajectory(record.q, record.hand_pose, record.q_rest), 10
+    )
+    figures["model_based_per_collision_cpu_ms"] = 1e3 * cpu_per_call(
         lambda: core.estimate_trajectory(record.q, record.hand_pose, record.q_rest), 10
     )
     # Replay the collision from its rest posture: a few samples at rest, then the push.
@@ -126,14 +152,14 @@ def spc_and_model_based_costs(figures):
     X_WH = [RigidTransform(RotationMatrix.MakeZRotation(p[2]), [p[0], p[1], 0.3]) @ X_HB.inverse() for p in poses]
     rate = 250.0
     seconds = len(q_path) / rate
-    figures["spc_update_in_diagram_us"], figures["spc_update_in_diagram_max_us"] = _update_cost_in_diagram(
-        lambda: SpcEstimator(geometry, record.q_rest, sf.STIFFNESS, X_HB, rate), q_path, X_WH, rate, seconds
-    )
-    (figures["model_based_update_in_diagram_us"], figures["model_based_update_in_diagram_max_us"]) = (
-        _update_cost_in_diagram(
-            lambda: ModelBasedEstimatorSystem(core, record.q_rest, X_HB, rate), q_path, X_WH, rate, seconds
-        )
-    )
+    systems = {
+        "spc": lambda: SpcEstimator(geometry, record.q_rest, sf.STIFFNESS, X_HB, rate),
+        "model_based": lambda: ModelBasedEstimatorSystem(core, record.q_rest, X_HB, rate),
+    }
+    for name, make in systems.items():
+        for key, value in _update_cost_in_diagram(make, q_path, X_WH, rate, seconds).items():
+            figures[f"{name}_update_in_diagram_{key}"] = value
+    figures["load_average_1min_estimators"] = os.getloadavg()[0]
 
 
 def identification_cost(figures):
