@@ -107,8 +107,12 @@ def _solve_on_link(ox, oy, cos_p, sin_p, dq, k, p: int, friction: bool, length: 
     squared = sum(d * d for d in dq[p + 1 :])
     if x is None:
         return math.nan, (math.nan, math.nan), math.sqrt(squared + sum(y * y for y in rhs)), False
-    for row, y in zip(rows, rhs):
-        squared += (y - sum(a * b for a, b in zip(row, x))) ** 2
+    if friction:  # the sums written out (this runs at the encoder rate), in the same order
+        for (a, b, c), y in zip(rows, rhs):
+            squared += (y - (a * x[0] + b * x[1] + c * x[2])) ** 2
+    else:
+        for (a, b), y in zip(rows, rhs):
+            squared += (y - (a * x[0] + b * x[1])) ** 2
     residual = math.sqrt(squared)
     if friction:
         force = (x[0], x[1])
@@ -123,22 +127,21 @@ def _solve_on_link(ox, oy, cos_p, sin_p, dq, k, p: int, friction: bool, length: 
 def _solve(q, q0, link_lengths, stiffness, link, friction, tolerance: float = 0.0) -> ContactEstimate:
     """The unchecked core of `solve_contact` (inputs already validated)."""
     n = len(q)
-    q = [float(v) for v in q]
-    dq = [a - float(b) for a, b in zip(q, q0)]
-    k = [float(v) for v in stiffness]
+    q = np.asarray(q, dtype=float).tolist()  # plain floats from here: this runs at the encoder rate
+    dq = [a - b for a, b in zip(q, np.asarray(q0, dtype=float).tolist())]
+    k = np.asarray(stiffness, dtype=float).tolist()
+    lengths = np.asarray(link_lengths, dtype=float).tolist()
     ox, oy, cos, sin = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
     theta = x = y = 0.0
     for i in range(n):
         theta += q[i]
         ox[i], oy[i] = x, y
         cos[i], sin[i] = math.cos(theta), math.sin(theta)
-        x += float(link_lengths[i]) * cos[i]
-        y += float(link_lengths[i]) * sin[i]
+        x += lengths[i] * cos[i]
+        y += lengths[i] * sin[i]
     best = None
     for p in [link] if link is not None else range(_min_link(friction), n):
-        s, force, residual, determinate = _solve_on_link(
-            ox, oy, cos[p], sin[p], dq, k, p, friction, float(link_lengths[p])
-        )
+        s, force, residual, determinate = _solve_on_link(ox, oy, cos[p], sin[p], dq, k, p, friction, lengths[p])
         if link is None and abs(dq[p]) <= tolerance:
             determinate = False  # joint p is not turned: the contact is not on link p
         if best is None or (determinate, -residual) > (best[3], -best[2]):
@@ -260,8 +263,9 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         self._link = None if link is None else as_index(link, "link", _min_link(self._friction), n - 1)
         self._threshold = as_scalar(contact_threshold, "contact_threshold", low=0.0)
         self._tolerance = as_scalar(displacement_tolerance, "displacement_tolerance", low=0.0)
-        self._signs = None if joint_signs is None else as_vector(joint_signs, "joint_signs", n)
+        self._signs = np.ones(n) if joint_signs is None else as_vector(joint_signs, "joint_signs", n)
         self._offsets = np.zeros(n) if joint_offsets is None else as_vector(joint_offsets, "joint_offsets", n)
+        self._planar = bool(np.any(self._signs != 1.0) or np.any(self._offsets != 0.0))  # φ ≠ q
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
 
     @classmethod
@@ -296,7 +300,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         if np.max(np.abs(q - q0)) <= self._threshold:
             estimate = ContactEstimate.indeterminate()
         else:
-            if self._signs is not None:  # to planar angles φ = σ q + β
+            if self._planar:  # to planar angles φ = σ q + β
                 q, q0 = self._signs * q + self._offsets, self._signs * q0 + self._offsets
             estimate = _solve(q, q0, self._lengths, self._k, self._link, self._friction, self._tolerance)
         self._set_estimate(discrete_state, estimate)

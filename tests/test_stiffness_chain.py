@@ -1,6 +1,8 @@
 """The closed-form estimator: exact recovery from independently built equilibria, bad inputs, and
 the LeafSystem in isolation."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -194,6 +196,32 @@ def test_random_chains_closed_form_exact_on_analytic_equilibria(seed, friction):
         Simulator(system, context).AdvanceTo(0.015)
         e = system.contact_estimate_output().Eval(context)
         assert e.determinate and e.link == link and e.distance == pytest.approx(s, abs=1e-8)
+
+
+def test_joint_offsets_given_without_signs_are_applied():
+    """A chain bent at q = 0 (β ≠ 0) whose axes all point along +z: the system takes β alone."""
+    rng = np.random.default_rng(3)
+    chain = random_planar_chain(rng, 3)
+    chain = dataclasses.replace(chain, joint_signs=np.ones(3))
+    q = chain.rest_posture + rng.uniform(-0.2, 0.2, 3)
+    theta = float(np.sum(chain.planar_angles(q)[:3]))
+    q0, point, _ = chain_equilibrium(
+        chain, q, 2, 0.6 * chain.link_lengths[2], 4.0 * np.array([-np.sin(theta), np.cos(theta)])
+    )
+    system = StiffnessChainEstimator(
+        q0,
+        chain.link_lengths,
+        chain.stiffness,
+        rate=100.0,
+        joint_offsets=chain.joint_offsets,
+        displacement_tolerance=0.0,
+    )
+    context = system.CreateDefaultContext()
+    system.joint_positions_measured_input().FixValue(context, q)
+    Simulator(system, context).AdvanceTo(0.015)
+    e = system.contact_estimate_output().Eval(context)
+    assert e.determinate and e.link == 2
+    np.testing.assert_allclose(e.point, point, atol=1e-8)
 
 
 @pytest.mark.parametrize("seed", range(5))
