@@ -222,9 +222,11 @@ class _Outlines:
         # of equals is the one kept, so a repeat is never chosen).
         width = max(len(t) for t in table)
         self.edges_of = np.array([t + [t[0]] * (width - len(t)) for t in table])
+        self.first_edge = np.array([t[0] for t in table])
         per_link = [np.flatnonzero(self.shape_link == i).tolist() for i in range(self.num_links)]
         width = max(len(t) for t in per_link)
         self.shapes_of = np.array([t + [t[0]] * (width - len(t)) for t in per_link])
+        self.first_shape = np.array([t[0] for t in per_link])
 
     def project(self, p_B, R, origins):
         """For points p_B (N, 2) with the links at rotations R (n, 2, 2) and origins (n, 2) in B:
@@ -245,29 +247,27 @@ class _Outlines:
         dist = np.sqrt(dx * dx + dy * dy)
         outside = abx * diff_y - aby * diff_x < 0.0
         n_points = len(p_B)
-        # Per shape: its closest edge (the first of equals) and whether the point is inside it.
-        per_edge = dist[self.edges_of]  # (H, width, N)
-        edge = np.argmin(per_edge, axis=1)
-        best = np.take_along_axis(per_edge, edge[:, None, :], axis=1)[:, 0]
-        inside = ~np.any(outside[self.edges_of], axis=1) & self.closed[:, None]
+        # Per shape (its edges are consecutive): the distance to its closest edge and whether the
+        # point is inside it; per link (its shapes are consecutive): the closest shape's gap.
+        best = np.minimum.reduceat(dist, self.first_edge, axis=0)  # (H, N)
+        inside = ~np.logical_or.reduceat(outside, self.first_edge, axis=0) & self.closed[:, None]
         r = self.radius[:, None]
         signed = np.where(inside, -(best + r), best - r)
         gap = np.abs(signed)
-        # Per link, its closest shape; per point, the closest links.
-        per_shape = gap[self.shapes_of]  # (n, width, N)
-        choice = self.shapes_of[np.arange(self.num_links)[:, None], np.argmin(per_shape, axis=1)]
-        gaps = np.min(per_shape, axis=1)
+        gaps = np.minimum.reduceat(gap, self.first_shape, axis=0)  # (n, N)
         on = gaps <= gaps.min(axis=0) + _SAME_POINT
         link = np.argmax(on, axis=0)
         shared = self.num_links - 1 - np.argmax(on[::-1], axis=0)
-        # The chosen shape's closest point and normal.
+        # The chosen link's closest shape and that shape's closest edge (the first of equals).
         cols = np.arange(n_points)
-        h = choice[link, cols]
-        e = self.edges_of[h, edge[h, cols]]
+        shapes = self.shapes_of[link].T  # (width, N)
+        h = shapes[np.argmin(gap[shapes, cols], axis=0), cols]
+        edges = self.edges_of[h].T
+        e = edges[np.argmin(dist[edges, cols], axis=0), cols]
+        b = best[h, cols]
         core = a[e] + t[e, cols][:, None] * ab[e]
         d = p_B - core
         edge_normal = np.einsum("nkj,nj->nk", Re[e], self.normal[e])
-        b = best[h, cols]
         with np.errstate(divide="ignore", invalid="ignore"):
             n = np.where(((b > _SAME_POINT) & ~inside[h, cols])[:, None], d / b[:, None], edge_normal)
         return core + self.radius[h][:, None] * n, n, signed[h, cols], link, shared
