@@ -81,11 +81,14 @@ class ModelBasedConfig:
         confidence_radius: the confidence is the posterior mass within this distance (m).
         obstacle_radii: the radii ρ of the obstacles the particles stand for (m), a prior on the
             obstacle's curvature; every radius multiplies the particles and the cost. 1 cm, the
-            pole of paper 000 Section IV. On the seed-0 test collisions (482): ρ = 1 cm gives a
-            median error of 1.0 mm, the link of ground truth 100 % of the time off the knuckles;
-            an obstacle-agnostic (5 mm, 1 cm, 2 cm) 1.1 mm and 99.0 % at 1.7 times the time;
-            a world-fixed point (0, refined on the last 3 instants, the earlier default) 1.8 mm
-            and 94.7 %.
+            pole of paper 000 Section IV. On the seed-0 test collisions (482), when a point on
+            two knuckle caps still went to whichever link the round-off favoured: ρ = 1 cm gave
+            a median error of 1.0 mm, the link of ground truth 100 % of the time off the
+            knuckles; an obstacle-agnostic (5 mm, 1 cm, 2 cm) 1.1 mm and 99.0 % at 1.7 times the
+            time; a world-fixed point (0, refined on the last 3 instants, the earlier default)
+            1.8 mm and 94.7 %. With such points scored on either link, ρ = 1 cm: 1.04 mm, the
+            link of ground truth 93.9 % of the time, 97.6 % off the knuckles (five pushes on the
+            middle of MF3 placed on MF2's cap).
     """
 
     friction: float = 0.3
