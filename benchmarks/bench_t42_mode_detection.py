@@ -23,7 +23,7 @@ from contactkit.systems.mode_classifier_system import ModeClassifierSystem
 from contactkit.systems.mode_feature_system import observation_features
 from contactkit.systems.t42_station import (
     MakeT42Station,
-    T42StationConfig,
+    T42StationScenario,
     finger_kinematics,
     reset_to_grasp,
     settle_grasp,
@@ -31,7 +31,7 @@ from contactkit.systems.t42_station import (
 
 
 def _observation():
-    config = T42StationConfig()
+    config = T42StationScenario()
     station = MakeT42Station(config)
     ctx = station.CreateDefaultContext()
     reset_to_grasp(station, ctx, settle_grasp(config))

@@ -32,7 +32,7 @@ from contactkit.experiments.sweep import SweepSettings
 from contactkit.systems.mode_labeller import MODES, LabelRules
 from contactkit.systems.mode_oracle import OracleThresholds
 from contactkit.systems.t42_mode_diagram import SupervisorConfig
-from contactkit.systems.t42_station import T42StationConfig
+from contactkit.systems.t42_station import T42StationScenario
 
 __all__ = ["EpisodeRunner", "ModeDetectionScenario", "collect", "next_batch", "record_episode", "run", "task_quotas"]
 
@@ -80,7 +80,7 @@ class ModeDetectionScenario:
 
     seed: int = 2020
     fraction: float = 1.0
-    station: T42StationConfig = dataclasses.field(default_factory=T42StationConfig)
+    station: T42StationScenario = dataclasses.field(default_factory=T42StationScenario)
     train_quota: dict[str, int] = dataclasses.field(
         default_factory=lambda: {"normal": 1000, "drop": 1000, "stuck": 1000, "sliding": 500}
     )

@@ -24,7 +24,7 @@ from contactkit.systems.t42_mode_diagram import MakeModeDetectionDiagram
 from contactkit.systems.t42_station import (
     OBJECTS,
     VARIANT_FINGERS,
-    T42StationConfig,
+    T42StationScenario,
     finger_kinematics,
     reset_to_grasp,
     settle_grasp,
@@ -48,7 +48,7 @@ class EpisodeRunner:
 
     def __init__(
         self,
-        station_config: T42StationConfig,
+        station_scenario: T42StationScenario,
         pmp_speed: float,
         rules: LabelRules,
         classifier=None,
@@ -57,12 +57,12 @@ class EpisodeRunner:
         meshcat=None,
         oracle=None,
     ):
-        self.config = station_config
+        self.scenario = station_scenario
         self.rules = rules
         self.supervised = supervisor is not None
-        self.grasp = settle_grasp(station_config)
+        self.grasp = settle_grasp(station_scenario)
         self.diagram = MakeModeDetectionDiagram(
-            station_config, self.grasp, pmp_speed, classifier, feature_indices, supervisor, meshcat
+            station_scenario, self.grasp, pmp_speed, classifier, feature_indices, supervisor, meshcat
         )
         self.station = self.diagram.GetSubsystemByName("station")
         self.fingers = finger_kinematics(self.station)
@@ -73,7 +73,7 @@ class EpisodeRunner:
         if oracle is not None:  # OracleThresholds: the ablation's ground truth (experiments/mode_ablation.py)
             from contactkit.experiments.mode_ablation import GroundTruthTap
 
-            rate = station_config.camera.rate
+            rate = station_scenario.camera.rate
             self.tap = GroundTruthTap(self.station, self.fingers, rules, oracle, rate, self.feature_params)
 
     def run(self, seed: int, episode: int, duration: float) -> dict:
@@ -88,7 +88,7 @@ class EpisodeRunner:
         commander = d.GetSubsystemByName("commander")
         commander.set_schedule(commander.GetMyMutableContextFromRoot(ctx), schedule)
         self.simulator.Initialize()
-        rate = self.config.camera.rate
+        rate = self.scenario.camera.rate
         labeller = ModeLabeller(self.rules, rate)
         reference_port = commander.GetOutputPort("velocity_reference")
         c_ctx = commander.GetMyContextFromRoot(ctx)

@@ -18,7 +18,7 @@ from contactkit.systems.mode_supervisor import DropAvoidanceSupervisor
 from contactkit.systems.t42_station import (
     GraspState,
     MakeT42Station,
-    T42StationConfig,
+    T42StationScenario,
     finger_kinematics,
     pmp_motor_map,
 )
@@ -33,7 +33,7 @@ class SupervisorConfig:
 
 
 def MakeModeDetectionDiagram(
-    config: T42StationConfig,
+    scenario: T42StationScenario,
     grasp: GraspState,
     pmp_speed: float,
     classifier=None,
@@ -50,12 +50,12 @@ def MakeModeDetectionDiagram(
     if supervisor is not None and classifier is None:
         raise ValueError("supervisor: needs a classifier to supervise with")
     builder = DiagramBuilder()
-    station = builder.AddNamedSystem("station", MakeT42Station(config, meshcat))
+    station = builder.AddNamedSystem("station", MakeT42Station(scenario, meshcat))
     commander = builder.AddNamedSystem("commander", RandomPrimitiveCommander())
     pmp = builder.AddNamedSystem(
         "pmp",
         PrecisionManipulationPrimitive(
-            pmp_motor_map(station, grasp), pmp_speed, config.tendon.max_motor_speed, 1.0 / config.camera.rate
+            pmp_motor_map(station, grasp), pmp_speed, scenario.tendon.max_motor_speed, 1.0 / scenario.camera.rate
         ),
     )
     features = builder.AddNamedSystem("features", MechanicsFeatureSystem(finger_kinematics(station)))
@@ -65,13 +65,13 @@ def MakeModeDetectionDiagram(
     if classifier is not None:
         indices = range(len(FEATURE_NAMES)) if feature_indices is None else feature_indices
         predictor = builder.AddNamedSystem(
-            "classifier", ModeClassifierSystem(classifier, indices, len(FEATURE_NAMES), config.camera.rate)
+            "classifier", ModeClassifierSystem(classifier, indices, len(FEATURE_NAMES), scenario.camera.rate)
         )
         builder.Connect(features.GetOutputPort("mode_features"), predictor.GetInputPort("mode_features"))
         builder.Connect(features.GetOutputPort("features_valid"), predictor.GetInputPort("features_valid"))
         if supervisor is not None:
             guard = builder.AddNamedSystem(
-                "supervisor", DropAvoidanceSupervisor(supervisor.threshold, supervisor.hold, 1.0 / config.camera.rate)
+                "supervisor", DropAvoidanceSupervisor(supervisor.threshold, supervisor.hold, 1.0 / scenario.camera.rate)
             )
             builder.Connect(reference, guard.GetInputPort("velocity_reference"))
             builder.Connect(predictor.GetOutputPort("manipulation_mode"), guard.GetInputPort("manipulation_mode"))

@@ -1,6 +1,6 @@
 """The Model T42 station: the planar two-finger underactuated hand, one object, motors and camera.
 
-`MakeT42Station(config, meshcat=None)` returns a named Diagram built from the URDFs in
+`MakeT42Station(scenario, meshcat=None)` returns a named Diagram built from the URDFs in
 `models/urdf/` (parsed as `package://contactkit/urdf/...`). The manipulation plane is the world x-y
 plane with gravity along -y: the hand faces down, the palm at the top, so a drop is a fall in the
 plane (a planar simplification of the paper's setup; see README). Each finger is driven by one
@@ -58,7 +58,7 @@ SIDES = ("left", "right")
 
 
 @dataclasses.dataclass
-class T42StationConfig:
+class T42StationScenario:
     """What to build: gripper variant, object, and the simulation fidelity.
 
     Args:
@@ -89,7 +89,7 @@ class T42StationConfig:
     grasp_squeeze: float = 30.0
     grasp_depth: float = 0.6
 
-    def validated(self) -> "T42StationConfig":
+    def validated(self) -> "T42StationScenario":
         check_choice(self.variant, "variant", VARIANT_FINGERS)
         check_choice(self.object, "object", OBJECTS)
         as_scalar(self.time_step, "time_step", low=1e-5, high=0.02)
@@ -100,18 +100,18 @@ class T42StationConfig:
         return self
 
 
-def add_t42_plant(builder: DiagramBuilder, config: T42StationConfig):
+def add_t42_plant(builder: DiagramBuilder, scenario: T42StationScenario):
     """Adds the plant and scene graph with hand and object; returns (plant, scene_graph)."""
     plant_config = MultibodyPlantConfig(
-        time_step=config.time_step,
-        contact_model=config.contact_model,
-        discrete_contact_approximation=config.discrete_contact_approximation,
+        time_step=scenario.time_step,
+        contact_model=scenario.contact_model,
+        discrete_contact_approximation=scenario.discrete_contact_approximation,
     )
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
     parser = Parser(plant)
     ConfigureParser(parser)
     palm = parser.AddModels(url=model_url("t42_palm.urdf"))[0]
-    for side, finger in zip(SIDES, VARIANT_FINGERS[config.variant]):
+    for side, finger in zip(SIDES, VARIANT_FINGERS[scenario.variant]):
         parser.SetAutoRenaming(True)
         instance = parser.AddModels(url=model_url(f"t42_finger_{finger}.urdf"))[0]
         plant.RenameModelInstance(instance, f"{side}_finger")
@@ -119,10 +119,10 @@ def add_t42_plant(builder: DiagramBuilder, config: T42StationConfig):
             plant.GetFrameByName(f"{side}_base", palm), plant.GetFrameByName("base", instance), RigidTransform()
         )
         for joint_name, k, rest in zip(
-            ("proximal_joint", "distal_joint"), config.tendon.spring_stiffness, config.tendon.spring_rest_angles
+            ("proximal_joint", "distal_joint"), scenario.tendon.spring_stiffness, scenario.tendon.spring_rest_angles
         ):
             plant.AddForceElement(RevoluteSpring(plant.GetJointByName(joint_name, instance), rest, k))
-    obj = parser.AddModels(url=model_url(f"t42_object_{config.object}.urdf"))[0]
+    obj = parser.AddModels(url=model_url(f"t42_object_{scenario.object}.urdf"))[0]
     plant.RenameModelInstance(obj, "object")
     plant.mutable_gravity_field().set_gravity_vector([0.0, -9.81, 0.0])
     plant.Finalize()
@@ -157,23 +157,23 @@ def make_camera(plant, scene_graph, config: CameraConfig) -> T42CameraSensor:
     return T42CameraSensor(bodies, outline_of_shape(shape, X_BG, spacing), pads, config)
 
 
-def MakeT42Station(config: T42StationConfig, meshcat: Meshcat | None = None):
+def MakeT42Station(scenario: T42StationScenario, meshcat: Meshcat | None = None):
     """Builds the T42 station Diagram (named "t42_station"); see the module docstring for ports."""
-    config = config.validated()
+    scenario = scenario.validated()
     builder = DiagramBuilder()
-    plant, scene_graph = add_t42_plant(builder, config)
+    plant, scene_graph = add_t42_plant(builder, scenario)
     demux = builder.AddNamedSystem("motor_command_demux", Demultiplexer(2, 1))
     angles = builder.AddNamedSystem("motor_angles_mux", Multiplexer(2))
     tensions = builder.AddNamedSystem("tendon_tensions_mux", Multiplexer(2))
     for i, side in enumerate(SIDES):
         instance = plant.GetModelInstanceByName(f"{side}_finger")
-        drive = builder.AddNamedSystem(f"{side}_tendon", TendonTransmission(config.tendon, config.time_step))
+        drive = builder.AddNamedSystem(f"{side}_tendon", TendonTransmission(scenario.tendon, scenario.time_step))
         builder.Connect(demux.get_output_port(i), drive.GetInputPort("motor_velocity_command"))
         builder.Connect(plant.get_state_output_port(instance), drive.GetInputPort("finger_state"))
         builder.Connect(drive.GetOutputPort("joint_torques"), plant.get_actuation_input_port(instance))
         builder.Connect(drive.GetOutputPort("motor_angle"), angles.get_input_port(i))
         builder.Connect(drive.GetOutputPort("tendon_tension"), tensions.get_input_port(i))
-    camera = builder.AddNamedSystem("camera", make_camera(plant, scene_graph, config.camera))
+    camera = builder.AddNamedSystem("camera", make_camera(plant, scene_graph, scenario.camera))
     builder.Connect(plant.get_body_poses_output_port(), camera.GetInputPort("body_poses"))
     builder.ExportInput(demux.get_input_port(0), "motor_velocity_command")
     builder.ExportOutput(camera.GetOutputPort("camera_observation"), "camera_observation")
@@ -244,20 +244,20 @@ def _contacts_by_body(station, context) -> dict:
     return found
 
 
-def settle_grasp(config: T42StationConfig, closing_speed: float = 1.0) -> GraspState:
+def settle_grasp(scenario: T42StationScenario, closing_speed: float = 1.0) -> GraspState:
     """Computes the known grasp: the object held at the start pose while each motor winds until
     its finger touches it, then `grasp_squeeze` more tension, then released and settled 0.5 s.
 
     This is the reset of paper 002's Fig. 4 turned into a state reset; it reads contact results
     (ground truth) because a reset mechanism, not an estimator, does it.
     """
-    config = config.validated()
-    station = MakeT42Station(config)
+    scenario = scenario.validated()
+    station = MakeT42Station(scenario)
     plant = station.GetSubsystemByName("plant")
     context = station.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
     joint = plant.GetJointByName("object_planar")
-    joint.set_translation(plant_context, [0.0, start_height(station, config)])
+    joint.set_translation(plant_context, [0.0, start_height(station, scenario)])
     joint.Lock(plant_context)
     drives = [station.GetSubsystemByName(f"{side}_tendon") for side in SIDES]
     distal = {
@@ -268,12 +268,12 @@ def settle_grasp(config: T42StationConfig, closing_speed: float = 1.0) -> GraspS
     command_port = station.GetInputPort("motor_velocity_command")
     command_port.FixValue(context, command)
     simulator = Simulator(station, context)
-    extra = config.grasp_squeeze / (config.tendon.tendon_stiffness * config.tendon.spool_radius)
+    extra = scenario.grasp_squeeze / (scenario.tendon.tendon_stiffness * scenario.tendon.spool_radius)
     t = 0.0
     while np.any(command > 0.0):
         t += 0.01
         if t > 5.0:
-            raise RuntimeError(f"settle_grasp: the fingers did not reach the {config.object}")
+            raise RuntimeError(f"settle_grasp: the fingers did not reach the {scenario.object}")
         simulator.AdvanceTo(t)
         for body in _contacts_by_body(station, context):
             i = distal.get(body)
@@ -291,7 +291,7 @@ def settle_grasp(config: T42StationConfig, closing_speed: float = 1.0) -> GraspS
         if body in distal:
             points[distal[body]] = point[:2]
     if np.isnan(points).any():
-        raise RuntimeError(f"settle_grasp: the {config.object} is not held by both distal pads")
+        raise RuntimeError(f"settle_grasp: the {scenario.object} is not held by both distal pads")
     return GraspState(positions=plant.GetPositions(plant_context).copy(), motor_angles=angles, contact_points=points)
 
 
@@ -320,7 +320,7 @@ def pmp_motor_map(station, grasp: GraspState) -> np.ndarray:
     return np.array(rows)
 
 
-def start_height(station, config: T42StationConfig) -> float:
+def start_height(station, scenario: T42StationScenario) -> float:
     """Start height (m) of the object centre: `grasp_depth` of the shorter distal pad below the
     higher distal joint at zero angles, so that both pads can reach it."""
     plant = station.GetSubsystemByName("plant")
@@ -330,7 +330,7 @@ def start_height(station, config: T42StationConfig) -> float:
         instance = plant.GetModelInstanceByName(f"{side}_finger")
         heights.append(plant.GetFrameByName("distal", instance).CalcPoseInWorld(context).translation()[1])
         lengths.append(_distal_length(station, instance))
-    return float(max(heights) - config.grasp_depth * min(lengths))
+    return float(max(heights) - scenario.grasp_depth * min(lengths))
 
 
 def _distal_length(station, instance) -> float:

@@ -9,7 +9,7 @@ from contactkit.systems.t42_camera import MARKERS, CameraConfig
 from contactkit.systems.t42_station import (
     OBJECTS,
     MakeT42Station,
-    T42StationConfig,
+    T42StationScenario,
     finger_kinematics,
     pmp_motor_map,
     reset_to_grasp,
@@ -72,7 +72,7 @@ def test_transmission_system_in_isolation():
 
 
 def test_nan_motor_command_is_refused_by_the_plant():
-    station = MakeT42Station(T42StationConfig())
+    station = MakeT42Station(T42StationScenario())
     ctx = station.CreateDefaultContext()
     station.GetInputPort("motor_velocity_command").FixValue(ctx, [np.nan, 0.0])
     with pytest.raises(RuntimeError, match="Actuation input port .* left_finger"):
@@ -81,7 +81,7 @@ def test_nan_motor_command_is_refused_by_the_plant():
 
 def test_bad_config_is_refused():
     with pytest.raises(ValueError, match="variant"):
-        T42StationConfig(variant="XL").validated()
+        T42StationScenario(variant="XL").validated()
     with pytest.raises(ValueError, match="spool_radius"):
         TendonParameters(spool_radius=0.0).validated()
     with pytest.raises(ValueError, match="rate"):
@@ -92,7 +92,7 @@ def test_one_motor_wraps_a_finger_around_an_object():
     """Underactuation: with the object held, one winding motor first closes the proximal joint
     (distal held straight by its stiffer preloaded spring) and, once the link touches the object,
     the distal joint curls: the finger conforms although only one motor moved."""
-    config = T42StationConfig(object="cylinder_41")
+    config = T42StationScenario(object="cylinder_41")
     station = MakeT42Station(config)
     ctx = station.CreateDefaultContext()
     plant = station.GetSubsystemByName("plant")
@@ -128,7 +128,7 @@ def _run_from_grasp(config, command, duration, grasp=None):
 
 @pytest.mark.parametrize("obj", OBJECTS)
 def test_station_smoke_holds_each_object(obj):
-    config = T42StationConfig(object=obj)
+    config = T42StationScenario(object=obj)
     station, ctx, grasp = _run_from_grasp(config, [0.0, 0.0], 0.5)
     plant = station.GetSubsystemByName("plant")
     y = plant.GetPositions(plant.GetMyContextFromRoot(ctx))[5]
@@ -143,7 +143,7 @@ def test_station_smoke_holds_each_object(obj):
 def test_hydroelastic_pads_hold_each_object(obj):
     """The pads' compliant-hydroelastic properties in force: the reset finds the patches and the
     grasp holds at 2 ms (measured: at 10 ms the 29x60 prism slips out within 0.5 s)."""
-    config = T42StationConfig(object=obj, contact_model="hydroelastic_with_fallback", time_step=0.002)
+    config = T42StationScenario(object=obj, contact_model="hydroelastic_with_fallback", time_step=0.002)
     station, ctx, grasp = _run_from_grasp(config, [0.0, 0.0], 0.5)
     plant = station.GetSubsystemByName("plant")
     contacts = station.GetOutputPort("contact_results").Eval(ctx)
@@ -153,7 +153,7 @@ def test_hydroelastic_pads_hold_each_object(obj):
 
 
 def test_camera_noise_is_seeded_per_episode():
-    station = MakeT42Station(T42StationConfig())
+    station = MakeT42Station(T42StationScenario())
     camera = station.GetSubsystemByName("camera")
     frames = []
     for episode in (3, 3, 4):
@@ -167,7 +167,7 @@ def test_camera_noise_is_seeded_per_episode():
 
 
 def test_finger_kinematics_read_from_the_plant():
-    fingers = finger_kinematics(MakeT42Station(T42StationConfig(variant="SPLD")))
+    fingers = finger_kinematics(MakeT42Station(T42StationScenario(variant="SPLD")))
     assert fingers["left"].proximal_length == pytest.approx(0.067)
     assert fingers["right"].proximal_length == pytest.approx(0.047)
     assert fingers["left"].mirror == 1 and fingers["right"].mirror == -1
@@ -177,7 +177,7 @@ def test_finger_kinematics_read_from_the_plant():
 def test_pmp_model_of_the_symmetric_pinch():
     """At the LPLD pinch the kinematic model is mirror-symmetric: sideways winds one motor and
     unwinds the other, upward (toward the palm) winds both."""
-    config = T42StationConfig()
+    config = T42StationScenario()
     station = MakeT42Station(config)
     A = pmp_motor_map(station, settle_grasp(config))
     assert A[0, 0] > 0 and A[1, 0] == pytest.approx(-A[0, 0], rel=1e-3)
@@ -188,7 +188,7 @@ def test_pmp_model_of_the_symmetric_pinch():
 def test_pmps_move_the_object_in_every_direction(direction):
     """Paper 002 Sec. III-B: every one of the 8 PMPs moves the held object its way (within 35°
     and by more than 2 mm in 0.75 s at 15 mm/s) from the known grasp."""
-    config = T42StationConfig()
+    config = T42StationScenario()
     grasp = settle_grasp(config)
     A = pmp_motor_map(MakeT42Station(config), grasp)
     d = DIRECTIONS[direction]
@@ -204,7 +204,7 @@ def test_pmps_move_the_object_in_every_direction(direction):
 def test_pad_clouds_lie_on_both_pads(variant):
     """The camera's pad outlines are where the pads are, also for the mirrored right finger:
     each passes within 1.5 mm (pad outline noise 0.3 mm) of its true contact point."""
-    station, ctx, grasp = _run_from_grasp(T42StationConfig(variant=variant), [0.0, 0.0], 0.04)
+    station, ctx, grasp = _run_from_grasp(T42StationScenario(variant=variant), [0.0, 0.0], 0.04)
     obs = station.GetOutputPort("camera_observation").Eval(ctx)
     for side, contact in zip(("left", "right"), grasp.contact_points):
         gap = np.min(np.linalg.norm(obs.pad_clouds[side] - contact, axis=1))
