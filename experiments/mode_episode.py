@@ -83,7 +83,7 @@ class EpisodeRunner:
         ctx.SetTime(0.0)
         reset_to_grasp(self.station, d.GetMutableSubsystemContext(self.station, ctx), self.grasp)
         camera = self.station.GetSubsystemByName("camera")
-        camera.set_noise_stream(camera.GetMyMutableContextFromRoot(ctx), seed, episode)
+        camera.SetNoiseSeed(camera.GetMyMutableContextFromRoot(ctx), seed, episode)
         schedule = random_schedule(seed, episode, duration)
         commander = d.GetSubsystemByName("commander")
         commander.set_schedule(commander.GetMyMutableContextFromRoot(ctx), schedule)

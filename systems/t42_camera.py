@@ -144,7 +144,7 @@ class T42CameraSensor(LeafSystem):
     """The overhead camera: body poses in, a noisy CameraObservation out at `config.rate`.
 
     The latest frame is held in abstract state, so readers between frames see the last one, as
-    with a real camera. Set the noise stream of an episode with `set_noise_stream`.
+    with a real camera. Set the noise stream of an episode with `SetNoiseSeed`.
 
     .. pydrake_system::
 
@@ -184,7 +184,7 @@ class T42CameraSensor(LeafSystem):
     def config(self) -> CameraConfig:
         return self._config
 
-    def set_noise_stream(self, context, seed: int, episode: int) -> None:
+    def SetNoiseSeed(self, context, seed: int, episode: int) -> None:
         """Selects the noise stream rng_for(seed, "camera", episode, frame) for this context."""
         seed = as_index(seed, "seed", 0, 2**31 - 1)
         episode = as_index(episode, "episode", 0, 2**31 - 1)

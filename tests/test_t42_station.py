@@ -158,7 +158,7 @@ def test_camera_noise_is_seeded_per_episode():
     frames = []
     for episode in (3, 3, 4):
         ctx = station.CreateDefaultContext()
-        camera.set_noise_stream(camera.GetMyMutableContextFromRoot(ctx), 7, episode)
+        camera.SetNoiseSeed(camera.GetMyMutableContextFromRoot(ctx), 7, episode)
         station.GetInputPort("motor_velocity_command").FixValue(ctx, [0.0, 0.0])
         Simulator(station, ctx).AdvanceTo(0.1)
         frames.append(station.GetOutputPort("camera_observation").Eval(ctx).markers["object"])
