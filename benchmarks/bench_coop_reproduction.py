@@ -31,7 +31,7 @@ def main():
             "wall_per_trial_s": wall / len(specs),
             "projected_full_wall_s": wall / len(specs) * full,
             "full_trials": full,
-            "workers": scenario.n_jobs,
+            "workers": scenario.jobs,
         },
     )
 

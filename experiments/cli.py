@@ -41,10 +41,9 @@ class Shortcut:
 
 @dataclasses.dataclass(frozen=True)
 class Reproduction:
-    """A reproduction: its module, the scenario's field for worker processes, its shortcuts."""
+    """A reproduction: its module (whose scenario has a `jobs` field), its shortcuts."""
 
     module: str
-    jobs_field: str
     shortcuts: tuple[Shortcut, ...]
     help: str
 
@@ -80,7 +79,6 @@ def _fraction(text: str) -> float:
 REPRODUCTIONS: dict[str, Reproduction] = {
     "finger-contact": Reproduction(
         "contactkit.experiments.finger_contact",
-        "jobs",
         (
             Shortcut(
                 "--trials-per-location", ("test_trials_per_location",), _integer(2), "test collisions per location (50)"
@@ -103,7 +101,6 @@ REPRODUCTIONS: dict[str, Reproduction] = {
     ),
     "cooperative-grasp": Reproduction(
         "contactkit.experiments.cooperative_grasp",
-        "n_jobs",
         (
             Shortcut("--trials", ("characterization_trials",), _integer(1), "characterization trials per task (5)"),
             Shortcut("--subjects", ("subjects",), _integer(1), "pick-and-place subjects (10)"),
@@ -112,7 +109,6 @@ REPRODUCTIONS: dict[str, Reproduction] = {
     ),
     "mode-detection": Reproduction(
         "contactkit.experiments.mode_detection",
-        "n_jobs",
         (
             Shortcut("--fraction", ("fraction",), _fraction, "fraction of the paper's 3500+1750 points, in (0, 1]"),
             Shortcut(
@@ -214,15 +210,13 @@ def _plan(name: str, args, seed: int | None = None, path: Path | None = None) ->
     if seed is not None:
         overrides.append(f"seed={seed}")
     if args.jobs is not None:
-        overrides.append(f"{spec.jobs_field}={args.jobs}")
+        overrides.append(f"jobs={args.jobs}")
     scenario = load_scenario(module.SCENARIO, getattr(args, "scenario", None) or module.SCENARIO_FILE, overrides)
     try:
         module.check(scenario)
     except (ValueError, TypeError) as err:
         raise UsageError(f"{name} scenario: {err}") from err
-    settings = SweepSettings(
-        jobs=getattr(scenario, spec.jobs_field), cluster=args.cluster, progress=not args.no_progress
-    )
+    settings = SweepSettings(jobs=scenario.jobs, cluster=args.cluster, progress=not args.no_progress)
     folder = RunFolder(
         path or Path(args.out) / module.FOLDER,
         scenario=scenario_to_dict(scenario),

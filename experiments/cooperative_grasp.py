@@ -85,7 +85,7 @@ class CooperativeGraspScenario:
         pick_translation: 27 cm down, 47 cm to the person's right (world +y), m.
         pick_yaw_deg: the turn about the vertical (35°).
         timeout_factor: a trial ends unfinished after this many planned durations.
-        n_jobs: parallel worker processes.
+        jobs: parallel worker processes.
     """
 
     seed: int = 0
@@ -108,7 +108,7 @@ class CooperativeGraspScenario:
     pick_translation: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.47, -0.27])
     pick_yaw_deg: float = 35.0
     timeout_factor: float = 3.0
-    n_jobs: int = 2
+    jobs: int = 2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,7 +187,7 @@ def run_protocol(
     """Runs `specs` (default: every trial) as a sweep whose chunks are the trial logs
     `out_dir/trials/<name>.npz` (reusing those there); returns (spec, metrics)."""
     specs = trial_specs(scenario) if specs is None else specs
-    settings = settings or SweepSettings(jobs=scenario.n_jobs)
+    settings = settings or SweepSettings(jobs=scenario.jobs)
     store = ChunkStore(
         Path(out_dir) / "trials",
         schema=TRIAL_SCHEMA,
@@ -259,7 +259,7 @@ def check(scenario: CooperativeGraspScenario) -> None:
         raise ValueError(f"experiments: each at most once, got {scenario.experiments}")
     as_scalar(scenario.timeout_factor, "timeout_factor", low=1.0)
     as_scalar(scenario.pick_yaw_deg, "pick_yaw_deg", low=-180.0, high=180.0)
-    as_index(scenario.n_jobs, "n_jobs", 1, 1024)
+    as_index(scenario.jobs, "jobs", 1, 1024)
     trial_specs(scenario)  # checks the counts and the experiments' names
 
 

@@ -75,7 +75,7 @@ class ModeDetectionScenario:
             add metrics.json["ablation"] and its report section (`--ablation`,
             experiments/mode_ablation.py); the reproduction's own rows are unchanged.
         oracle: the ground truth's tolerances for the ablation (systems/mode_oracle.py).
-        n_jobs: worker processes.
+        jobs: worker processes.
     """
 
     seed: int = 2020
@@ -108,7 +108,7 @@ class ModeDetectionScenario:
     supervisor: SupervisorConfig = dataclasses.field(default_factory=SupervisorConfig)
     ablation: bool = False
     oracle: OracleThresholds = dataclasses.field(default_factory=OracleThresholds)
-    n_jobs: int = 2
+    jobs: int = 2
 
 
 SCENARIO = ModeDetectionScenario
@@ -138,7 +138,7 @@ def check(scenario: ModeDetectionScenario) -> None:
     as_scalar(scenario.test_fraction_of_train, "test_fraction_of_train", low=0.0, low_inclusive=False)
     as_scalar(scenario.pmp_speed, "pmp_speed", low=0.0, low_inclusive=False)
     as_scalar(scenario.episode_time, "episode_time", low=0.0, low_inclusive=False)
-    for name in ("batch_episodes", "max_batch_episodes", "job_episodes", "max_episodes", "n_jobs"):
+    for name in ("batch_episodes", "max_batch_episodes", "job_episodes", "max_episodes", "jobs"):
         as_index(getattr(scenario, name), name, 1, 10**7)
     as_index(scenario.supervisor_episodes, "supervisor_episodes", 0, 10**6)
     if not isinstance(scenario.ablation, bool):
@@ -171,7 +171,7 @@ def run(scenario: ModeDetectionScenario, out_dir, *, record: bool = False, setti
     from contactkit.experiments.mode_report import PAPER, importance_figure, regions_figure, report_markdown
 
     check(scenario)
-    settings = settings or SweepSettings(jobs=scenario.n_jobs)
+    settings = settings or SweepSettings(jobs=scenario.jobs)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()

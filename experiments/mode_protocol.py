@@ -164,7 +164,7 @@ class Collection:
 def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Collection:
     """Runs every task of `scenario` (quotas times `scenario.fraction`) until its quotas are met,
     saving the chunks in `folder` (and reusing the ones already there)."""
-    settings = settings or SweepSettings(jobs=scenario.n_jobs)
+    settings = settings or SweepSettings(jobs=scenario.jobs)
     store = ChunkStore(
         folder,
         schema=EPISODES_SCHEMA,

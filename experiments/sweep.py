@@ -29,7 +29,7 @@ from contactkit.common.files import DatasetError, FieldSpec, load_dataset, save_
 
 # Scenario fields that say how a run is executed, not what it computes: they may differ between a
 # run and its resumption.
-EXECUTION_FIELDS = ("jobs", "n_jobs")
+EXECUTION_FIELDS = ("jobs",)
 _KEY = re.compile(r"^[A-Za-z0-9_.-]+$")
 _SUBMISSIONS = itertools.count()  # Dask keys must be unique per client, even for a key run twice
 

@@ -25,7 +25,7 @@ def test_reduced_reproduction_writes_the_issue_shaped_metrics(tmp_path):
         [
             "characterization_trials=1",
             "subjects=1",
-            "n_jobs=1",
+            "jobs=1",
             "skilled_operator.mean.duration=5.0",
             "volunteers.mean.duration=12.0",
         ],

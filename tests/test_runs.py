@@ -29,7 +29,7 @@ def _tiny_scenario(**changes) -> ModeDetectionScenario:
         batch_episodes=4,
         job_episodes=1,
         episode_time=6.0,
-        n_jobs=1,
+        jobs=1,
     )
     return ModeDetectionScenario(**{**scenario.__dict__, **changes})
 
@@ -75,7 +75,7 @@ def test_chunks_of_another_seed_or_scenario_are_refused(local_collection, tmp_pa
     with pytest.raises(ResumeMismatch, match=r"another scenario \(differs in episode_time\)"):
         collect(_tiny_scenario(episode_time=5.0), other, SweepSettings(jobs=1, progress=False))
     # The number of workers is not part of what a chunk means.
-    collect(_tiny_scenario(n_jobs=2), other, SweepSettings(jobs=1, progress=False))
+    collect(_tiny_scenario(jobs=2), other, SweepSettings(jobs=1, progress=False))
 
 
 @pytest.mark.slow
@@ -163,7 +163,7 @@ def test_one_run_per_folder_with_its_manifest(tmp_path):
         _folder(path, seed=2, resume=True).open()
     with pytest.raises(ResumeMismatch, match="another scenario"):
         _folder(path, resume=True, scenario={"a": 2}).open()
-    with _folder(path, resume=True, scenario={"a": 1, "n_jobs": 8}):
+    with _folder(path, resume=True, scenario={"a": 1, "jobs": 8}):
         assert json.loads((path / "run.json").read_text())["resumed"] == 1
     assert json.loads((path / "run.json").read_text())["status"] == "finished"
     with pytest.raises(RunFolderError, match="holds no run to resume"):

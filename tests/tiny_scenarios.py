@@ -10,5 +10,5 @@ batch_episodes: 4
 job_episodes: 2
 supervisor_episodes: 4
 episode_time: 8.0
-n_jobs: 2
+jobs: 2
 """

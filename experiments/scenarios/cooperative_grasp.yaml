@@ -6,7 +6,7 @@ subjects: 10                     # Section IV-B
 pick_translation: [0.0, 0.47, -0.27]   # 47 cm to the person's right (world +y), 27 cm down
 pick_yaw_deg: 35.0               # Section IV-B
 timeout_factor: 3.0
-n_jobs: 2
+jobs: 2
 skilled_operator:                # one person (Section IV-A): only Table I's trial-to-trial spreads
   mean: {duration: 16.0}         # planned time for 50 cm: Table I's fastest mean (16.34 s)
   cv_duration: 0.1               # Table I: t std / mean ~ 0.1

@@ -3,7 +3,7 @@
 seed: 2020
 pmp_speed: 0.02
 episode_time: 20.0
-n_jobs: 2
+jobs: 2
 station:
   time_step: 0.01
   contact_model: point
