@@ -74,7 +74,7 @@ class ToolPoseFromPositions(LeafSystem):
 
 
 def _lcm(config: LcmConfig, lcm):
-    config.check()
+    config.validated()
     return lcm if lcm is not None else DrakeLcm(config.lcm_url)
 
 

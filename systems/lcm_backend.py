@@ -83,11 +83,13 @@ class LcmConfig:
     stale_timeout: float = 0.05
     max_command_deviation: float = 0.1
 
-    def check(self) -> None:
+    def validated(self) -> LcmConfig:
+        """Itself, once checked: raises ValueError naming the first field out of range."""
         check_choice(self.arm_command, "lcm.arm_command", ARM_COMMAND_KINDS)
         as_scalar(self.rate, "lcm.rate", low=0.0, low_inclusive=False)
         as_scalar(self.stale_timeout, "lcm.stale_timeout", low=0.0, low_inclusive=False)
         as_scalar(self.max_command_deviation, "lcm.max_command_deviation", low=0.0, low_inclusive=False)
+        return self
 
 
 def robot_state_message(names, positions, utime: int) -> lcmt_robot_state:

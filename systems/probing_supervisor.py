@@ -116,7 +116,7 @@ class ProbingConfig(CollisionProtocol):
         return self
 
 
-def checked_report(value, system=None) -> ContactReport:
+def as_contact_report(value, system=None) -> ContactReport:
     """A `contact_report` value as a ContactReport, raising on NaN or inf where a number must be
     (only the point, x and y, may be NaN: a side-only or indeterminate report); the message names
     the `system` reading it."""
@@ -335,7 +335,7 @@ class ProbingSupervisor(LeafSystem):
     def _update(self, context, discrete_state):
         q = finite_port_value(self._q_port.Eval(context), "joint_positions_measured", self)
         X_WH = self._pose_port.Eval(context)
-        m = Measurement(q, planar_pose(X_WH, X_HB), X_WH, checked_report(self._report_port.Eval(context), self))
+        m = Measurement(q, planar_pose(X_WH, X_HB), X_WH, as_contact_report(self._report_port.Eval(context), self))
         x = context.get_discrete_state(self._x).CopyToVector()
         s = self.State(x)
         V = self._step(s, m, context.get_time())
