@@ -464,7 +464,7 @@ _Track = namedview("ModelBasedTrack", ["phase", "next_travel", "stored", "x0", "
 class ModelBasedEstimatorSystem(ContactEstimatorSystem):
     """The model-based estimator on the encoder stream and the hand pose.
 
-    Waits for contact onset (any joint more than `contact_threshold` from the rest posture), seeds
+    Waits for contact onset (any joint more than `onset_threshold` from the rest posture), seeds
     the particles on the chain's outline there, and whenever an instant is due (every
     `instant_spacing` of hand travel; with the hand still, every `instant_joint_change` of a
     joint, which places the particles anew: the obstacle moved) adds one instant's scores and
@@ -490,7 +490,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         q_rest: the rest posture (rad); change it per trial with `SetRestPosture`.
         X_HB: pose of the chain base B in the hand frame H whose pose is input (m).
         rate: update rate (Hz).
-        contact_threshold: onset displacement (rad), 2° as paper 000 Section VII-A.
+        onset_threshold: onset displacement (rad), 2° as paper 000 Section VII-A.
         score_slices: how many updates score one instant (at least 1).
     """
 
@@ -500,7 +500,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         q_rest,
         X_HB: RigidTransform,
         rate: float,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         score_slices: int = 2,
     ):
         if not isinstance(estimator, ModelBasedContactEstimator):
@@ -514,7 +514,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         self._core = estimator
         self._N = estimator.num_particles
         self._X_HB = X_HB
-        self._threshold = as_scalar(contact_threshold, "contact_threshold", low=0.0)
+        self._threshold = as_scalar(onset_threshold, "onset_threshold", low=0.0)
         self._slices = int(score_slices)
         self._slice = -(-self._N // self._slices)  # particles per slice, rounded up
         c = estimator.config
@@ -534,7 +534,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         stiffness=None,
         rest_posture=None,
         config: ModelBasedConfig | None = None,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         score_slices: int = 2,
     ) -> ModelBasedEstimatorSystem:
         """The estimator of a chain; `X_HB` defaults to B's pose in the base body (`chain.X_PB`:
@@ -545,7 +545,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
             chain.rest_posture if rest_posture is None else rest_posture,
             chain.X_PB if X_HB is None else X_HB,
             rate,
-            contact_threshold=contact_threshold,
+            onset_threshold=onset_threshold,
             score_slices=score_slices,
         )
 

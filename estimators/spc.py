@@ -264,7 +264,7 @@ def spc_contact(
 class SpcEstimator(ContactEstimatorSystem):
     """Multi-joint SPC on the encoder stream and the hand pose (paper 000, Section VI).
 
-    Watches for contact onset (any joint more than `contact_threshold` from the rest posture),
+    Watches for contact onset (any joint more than `onset_threshold` from the rest posture),
     remembers the onset posture and hand pose, and at every `increment` of hand travel intersects
     the chain's outlines until an increment yields a contact; that estimate is then held.
 
@@ -287,7 +287,7 @@ class SpcEstimator(ContactEstimatorSystem):
         rate: update rate (Hz), the encoders'.
         link: the link in contact if known (the paper's setting), else None.
         increment: hand travel between SPC increments (m).
-        contact_threshold: onset displacement (rad), 2° as Section VII-A.
+        onset_threshold: onset displacement (rad), 2° as Section VII-A.
     """
 
     def __init__(
@@ -299,7 +299,7 @@ class SpcEstimator(ContactEstimatorSystem):
         rate: float,
         link: int | None = None,
         increment: float = 0.002,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
     ):
         if not isinstance(geometry, CompliantChain):
             raise TypeError(f"geometry: expected a CompliantChain, got {type(geometry).__name__}")
@@ -313,7 +313,7 @@ class SpcEstimator(ContactEstimatorSystem):
         self._X_HB = X_HB
         self._link = None if link is None else as_index(link, "link", 0, n - 1)
         self._increment = as_scalar(increment, "increment", low=0.0, low_inclusive=False)
-        self._threshold = as_scalar(contact_threshold, "contact_threshold", low=0.0)
+        self._threshold = as_scalar(onset_threshold, "onset_threshold", low=0.0)
         # [phase (0 waiting, 1 onset seen, 2 done), next increment travel, onset q (n), onset pose (3)]
         self._track = self.DeclareDiscreteState(np.zeros(2 + n + 3))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
@@ -328,7 +328,7 @@ class SpcEstimator(ContactEstimatorSystem):
         rest_posture=None,
         link: int | None = None,
         increment: float = 0.002,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
     ) -> SpcEstimator:
         """SPC on a chain; `X_HB` defaults to B's pose in the base body (`chain.X_PB`: the hand
         pose input is the base body's pose), `stiffness` and `rest_posture` to the chain's."""
@@ -340,7 +340,7 @@ class SpcEstimator(ContactEstimatorSystem):
             rate,
             link=link,
             increment=increment,
-            contact_threshold=contact_threshold,
+            onset_threshold=onset_threshold,
         )
 
     def _forget(self, context) -> None:

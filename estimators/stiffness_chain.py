@@ -219,7 +219,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         rate: update rate (Hz), the encoders' rate.
         link: the link in contact if known (paper's setting), or None.
         friction: as in `solve_contact`.
-        contact_threshold: displacement (rad) that any joint must exceed to count as contact.
+        onset_threshold: displacement (rad) that any joint must exceed to count as contact.
         displacement_tolerance: as in `solve_contact` (rad); 1°, the encoders' precision of
             paper 000, Section III.
         joint_signs, joint_offsets: the chain's σ and β (`CompliantChain`), None for a chain
@@ -234,7 +234,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         rate: float,
         link=None,
         friction=False,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         displacement_tolerance: float = np.deg2rad(1.0),
         joint_signs=None,
         joint_offsets=None,
@@ -250,7 +250,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         self._k = as_positive_vector(stiffness, "stiffness", n)
         self._friction = bool(friction)
         self._link = None if link is None else as_index(link, "link", _min_link(self._friction), n - 1)
-        self._threshold = as_scalar(contact_threshold, "contact_threshold", low=0.0)
+        self._threshold = as_scalar(onset_threshold, "onset_threshold", low=0.0)
         self._tolerance = as_scalar(displacement_tolerance, "displacement_tolerance", low=0.0)
         self._signs = None if joint_signs is None else as_vector(joint_signs, "joint_signs", n)
         self._offsets = np.zeros(n) if joint_offsets is None else as_vector(joint_offsets, "joint_offsets", n)
@@ -265,7 +265,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         link=None,
         stiffness=None,
         rest_posture=None,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         displacement_tolerance: float = np.deg2rad(1.0),
     ) -> StiffnessChainEstimator:
         """The estimator of a chain; `stiffness` and `rest_posture` default to the chain's."""
@@ -276,7 +276,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
             rate,
             link=link,
             friction=friction,
-            contact_threshold=contact_threshold,
+            onset_threshold=onset_threshold,
             displacement_tolerance=displacement_tolerance,
             joint_signs=chain.joint_signs,
             joint_offsets=chain.joint_offsets,

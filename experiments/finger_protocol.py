@@ -181,7 +181,7 @@ class FingerCollisionRunner:
             samples.append(self.sample())
         q_rest = np.mean([s[1] for s in samples], axis=0)
         self.command_velocity([0, 0, 0, p.approach_speed, 0, 0])
-        threshold = np.deg2rad(p.onset_threshold_deg)
+        threshold = p.onset_threshold
         x_start = samples[-1][2][0]
         trajectory, x_onset, onset_link = [], None, None
         while True:

@@ -9,6 +9,7 @@ more than 2° from it (onset), push 1.2 cm further. The open-loop collisions of 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from contactkit.common.validation import as_scalar
 
@@ -24,7 +25,8 @@ class CollisionProtocol:
             0.15°), within two encoder σ, most of it from where the 4 ms samples end the push.
         start_gap: how far short of the nominal first contact the hand starts (m).
         baseline_duration: the leading stretch whose mean encoder reading is the rest posture (s).
-        onset_threshold_deg: the contact-onset displacement (2°, Section VII-A).
+        onset_threshold: the contact-onset displacement of a joint from the rest posture (rad; 2°,
+            Section VII-A).
         push_after_onset: the hand's travel after onset (1.2 cm, Sections VI and VII-A).
         miss_extra_travel: a trial without onset ends after start_gap + push + this much travel
             (m): a no-contact pass.
@@ -36,7 +38,7 @@ class CollisionProtocol:
     approach_speed: float = 0.04
     start_gap: float = 0.005
     baseline_duration: float = 0.1
-    onset_threshold_deg: float = 2.0
+    onset_threshold: float = math.radians(2.0)
     push_after_onset: float = 0.012
     miss_extra_travel: float = 0.01
     posture_drift_deg: float = 3.0
@@ -44,7 +46,7 @@ class CollisionProtocol:
 
     def validated(self, name: str = "protocol") -> CollisionProtocol:
         """Itself, once checked: raises ValueError naming the first field out of range (as `name.field`)."""
-        for field in ("approach_speed", "baseline_duration", "onset_threshold_deg"):
+        for field in ("approach_speed", "baseline_duration", "onset_threshold"):
             as_scalar(getattr(self, field), f"{name}.{field}", low=0.0, low_inclusive=False)
         for field in ("start_gap", "push_after_onset", "miss_extra_travel", "posture_drift_deg", "pole_jitter"):
             as_scalar(getattr(self, field), f"{name}.{field}", low=0.0)

@@ -69,7 +69,7 @@ class Phase(enum.IntEnum):
 @dataclasses.dataclass
 class ProbingConfig(CollisionProtocol):
     """Parameters of the probing state machine: the collision protocol's (`baseline_duration`,
-    `onset_threshold_deg`, `approach_speed`, `push_after_onset`: 0.1 s, 2°, 4 cm/s, 1.2 cm,
+    `onset_threshold`, `approach_speed`, `push_after_onset`: 0.1 s, 2°, 4 cm/s, 1.2 cm,
     Sections VI and VII-A) and these (SI units).
 
     Args:
@@ -218,7 +218,7 @@ class ProbingSupervisor(LeafSystem):
         config.validated()
         self.config = config
         self._period = 1.0 / config.rate
-        self._threshold = np.deg2rad(config.onset_threshold_deg)
+        self._threshold = config.onset_threshold
         self.State = state_view(
             f"{type(self).__name__}State", BASE_FIELDS + list(extra_fields), {**BASE_BLOCKS, **(extra_blocks or {})}
         )
