@@ -100,7 +100,7 @@ def _update_cost_in_diagram(make_system, q_path, pose_path, rate, seconds=4.0, r
 def spc_and_model_based_costs(figures):
     from pydrake.math import RigidTransform, RotationMatrix
 
-    from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+    from contactkit.estimators.model_based import ModelBasedEstimator
     from contactkit.estimators.spc import SpcEstimator, spc_contact
     from contactkit.systems.finger_station import X_HB
     from contactkit.systems.shadow_finger_chain import shadow_finger_model_based
@@ -131,7 +131,7 @@ def spc_and_model_based_costs(figures):
     )
     (figures["model_based_update_in_diagram_us"], figures["model_based_update_in_diagram_max_us"]) = (
         _update_cost_in_diagram(
-            lambda: ModelBasedEstimatorSystem(core, record.q_rest, X_HB, rate), q_path, X_WH, rate, seconds
+            lambda: ModelBasedEstimator(core, record.q_rest, X_HB, rate), q_path, X_WH, rate, seconds
         )
     )
 

@@ -17,7 +17,7 @@ from pydrake.math import RigidTransform
 
 from benchmarks.common import report
 from contactkit.common.joint_log import read_joint_log, write_csv_atomic
-from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+from contactkit.estimators.model_based import ModelBasedEstimator
 from contactkit.estimators.spc import SpcEstimator
 from contactkit.estimators.stiffness_chain import StiffnessChainEstimator
 from contactkit.experiments.finger_locations import design_contact_locations, first_contact
@@ -68,7 +68,7 @@ def main():
     makers = {
         "closed_form": lambda: StiffnessChainEstimator.from_chain(chain, RATE, friction=True),
         "spc": lambda: SpcEstimator.from_chain(chain, RATE, X_HB=RigidTransform()),
-        "model_based": lambda: ModelBasedEstimatorSystem.from_chain(chain, RATE, X_HB=RigidTransform()),
+        "model_based": lambda: ModelBasedEstimator.from_chain(chain, RATE, X_HB=RigidTransform()),
     }
     for name, make in makers.items():
         started = time.perf_counter()

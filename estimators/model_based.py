@@ -44,7 +44,7 @@ from contactkit.estimators.chain import CompliantChain, make_chain_plant
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.estimators.contact_estimator_system import ContactEstimatorSystem, planar_pose
 
-__all__ = ["ModelBasedConfig", "ModelBasedContactEstimator", "ModelBasedEstimatorSystem", "make_chain_plant"]
+__all__ = ["ModelBasedConfig", "ModelBasedScorer", "ModelBasedEstimator", "make_chain_plant"]
 
 
 @dataclasses.dataclass
@@ -212,7 +212,7 @@ def _closest_on_outline(shape: RoundedPolygon, p: np.ndarray):
     return surface, n, signed
 
 
-class ModelBasedContactEstimator:
+class ModelBasedScorer:
     """The pure core: static particles on a chain's collision outlines, scored against Δq.
 
     Args:
@@ -461,7 +461,7 @@ class ModelBasedContactEstimator:
 _Track = namedview("ModelBasedTrack", ["phase", "next_travel", "stored", "x0", "y0", "theta0", "step"])
 
 
-class ModelBasedEstimatorSystem(ContactEstimatorSystem):
+class ModelBasedEstimator(ContactEstimatorSystem):
     """The model-based estimator on the encoder stream and the hand pose.
 
     Waits for contact onset (any joint more than `onset_threshold` from the rest posture), seeds
@@ -478,7 +478,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
 
     .. pydrake_system::
 
-        name: ModelBasedEstimatorSystem
+        name: ModelBasedEstimator
         input_ports:
         - joint_positions_measured
         - hand_pose_measured (optional)
@@ -496,15 +496,15 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
 
     def __init__(
         self,
-        estimator: ModelBasedContactEstimator,
+        estimator: ModelBasedScorer,
         q_rest,
         X_HB: RigidTransform,
         rate: float,
         onset_threshold: float = np.deg2rad(2.0),
         score_slices: int = 2,
     ):
-        if not isinstance(estimator, ModelBasedContactEstimator):
-            raise TypeError(f"estimator: expected a ModelBasedContactEstimator, got {type(estimator).__name__}")
+        if not isinstance(estimator, ModelBasedScorer):
+            raise TypeError(f"estimator: expected a ModelBasedScorer, got {type(estimator).__name__}")
         super().__init__(estimator._n, q_rest, rate, with_hand_pose=True)
         self.set_name("model_based_estimator")
         if isinstance(score_slices, bool) or not isinstance(score_slices, (int, np.integer)) or score_slices < 1:
@@ -536,12 +536,12 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         config: ModelBasedConfig | None = None,
         onset_threshold: float = np.deg2rad(2.0),
         score_slices: int = 2,
-    ) -> ModelBasedEstimatorSystem:
+    ) -> ModelBasedEstimator:
         """The estimator of a chain; `X_HB` defaults to B's pose in the base body (`chain.X_PB`:
         the hand pose input is the base body's pose), `stiffness` and `rest_posture` to the
         chain's."""
         return cls(
-            ModelBasedContactEstimator(chain, stiffness, config),
+            ModelBasedScorer(chain, stiffness, config),
             chain.rest_posture if rest_posture is None else rest_posture,
             chain.X_PB if X_HB is None else X_HB,
             rate,

@@ -29,7 +29,7 @@ from contactkit.common.files import write_text_atomic
 from contactkit.common.random import derived_seed, rng_for
 from contactkit.estimators.chain import CompliantChain
 from contactkit.estimators.empirical import EmpiricalContactEstimator, NearestMeanContactClassifier
-from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+from contactkit.estimators.model_based import ModelBasedEstimator
 from contactkit.estimators.spc import SpcEstimator
 from contactkit.estimators.stiffness_chain import StiffnessChainEstimator
 from contactkit.systems.chain_station import STATION_SCENARIOS, MakeCompliantChainStation, load_chain_station_scenario
@@ -83,7 +83,7 @@ def add_estimators(builder, station, chain: CompliantChain, rate: float, names, 
         elif name == "spc":  # Section VI
             system = SpcEstimator.from_chain(chain, rate)
         elif name == "model_based":  # ours (estimators/model_based.py)
-            system = ModelBasedEstimatorSystem.from_chain(chain, rate)
+            system = ModelBasedEstimator.from_chain(chain, rate)
         elif name == "empirical":  # Section VII, with the paper's best metric (Section IX)
             if empirical is None:
                 raise ValueError("empirical: the empirical estimator needs a training set")

@@ -115,7 +115,7 @@ def make_estimator(name: str, chain, rate: float, friction: bool = False, traini
     pose input the pose of B (X_HB identity), at `rate` (Hz)."""
     from pydrake.math import RigidTransform
 
-    from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+    from contactkit.estimators.model_based import ModelBasedEstimator
     from contactkit.estimators.spc import SpcEstimator
     from contactkit.estimators.stiffness_chain import StiffnessChainEstimator
 
@@ -128,7 +128,7 @@ def make_estimator(name: str, chain, rate: float, friction: bool = False, traini
     if name == "spc":
         return SpcEstimator.from_chain(chain, rate, X_HB=RigidTransform())
     if name == "model-based":
-        return ModelBasedEstimatorSystem.from_chain(chain, rate, X_HB=RigidTransform())
+        return ModelBasedEstimator.from_chain(chain, rate, X_HB=RigidTransform())
     return empirical_estimator(chain, training, rate)
 
 

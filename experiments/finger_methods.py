@@ -18,7 +18,7 @@ from contactkit.common.planar import from_frame
 from contactkit.estimators.chain import CompliantChain
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.estimators.empirical import METRICS, NearestMeanContactClassifier, SingularCovarianceWarning
-from contactkit.estimators.model_based import ModelBasedContactEstimator
+from contactkit.estimators.model_based import ModelBasedScorer
 from contactkit.estimators.spc import spc_contact
 from contactkit.estimators.stiffness_chain import solve_contact
 from contactkit.experiments.finger_evaluation import MethodOutput
@@ -37,7 +37,7 @@ class MethodContext:
     locations: list[ContactLocation]
     stiffness: np.ndarray  # the identified stiffness (N·m/rad), as the paper used Table 2
     classifiers: dict = dataclasses.field(default_factory=dict)  # metric -> fitted classifier
-    model_based: ModelBasedContactEstimator | None = None
+    model_based: ModelBasedScorer | None = None
 
     def location_link(self, number: int) -> int:
         return self.locations[number - 1].link

@@ -40,7 +40,7 @@ from contactkit.common.validation import as_index, as_positive_vector, as_scalar
 from contactkit.estimators.chain import CompliantChain
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.estimators.empirical import EmpiricalContactEstimator
-from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+from contactkit.estimators.model_based import ModelBasedEstimator
 from contactkit.estimators.spc import SpcEstimator, planar_pose
 from contactkit.estimators.stiffness_chain import StiffnessChainEstimator
 from contactkit.models import shadow_finger
@@ -216,7 +216,7 @@ def _empirical_cosine(knowledge: FingerKnowledge, rate: float):
 
 def _model_based(knowledge: FingerKnowledge, rate: float):
     model = shadow_finger_model_based(knowledge.stiffness)
-    return [ModelBasedEstimatorSystem(model, shadow_finger.EXPLORATORY_POSTURE, X_HB, rate)], 0.0
+    return [ModelBasedEstimator(model, shadow_finger.EXPLORATORY_POSTURE, X_HB, rate)], 0.0
 
 
 # kind -> (knowledge, rate) -> (the estimator systems, how far the true contact may lie from their points)

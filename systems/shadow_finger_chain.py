@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 
 from contactkit.estimators.chain import CompliantChain
-from contactkit.estimators.model_based import ModelBasedConfig, ModelBasedContactEstimator
+from contactkit.estimators.model_based import ModelBasedConfig, ModelBasedScorer
 from contactkit.models import model_url, shadow_finger
 
 
@@ -26,6 +26,6 @@ def shadow_finger_chain() -> CompliantChain:
     )
 
 
-def shadow_finger_model_based(stiffness, config: ModelBasedConfig | None = None) -> ModelBasedContactEstimator:
-    """The model-based estimator of the finger with the given (identified) stiffness (N·m/rad)."""
-    return ModelBasedContactEstimator(shadow_finger_chain(), stiffness, config)
+def shadow_finger_model_based(stiffness, config: ModelBasedConfig | None = None) -> ModelBasedScorer:
+    """The model-based estimator's pure core for the finger with the given (identified) stiffness (N·m/rad)."""
+    return ModelBasedScorer(shadow_finger_chain(), stiffness, config)

@@ -8,7 +8,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from contactkit.estimators.contact_estimator_system import planar_pose
-from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+from contactkit.estimators.model_based import ModelBasedEstimator
 from contactkit.estimators.spc import SpcEstimator
 from contactkit.estimators.stiffness_chain import StiffnessChainEstimator
 from contactkit.experiments.finger_locations import design_contact_locations, first_contact
@@ -31,7 +31,7 @@ def estimator_systems(X_HB_pose):
     return {
         "closed_form": StiffnessChainEstimator.from_chain(chain, RATE, friction=True),
         "spc": SpcEstimator.from_chain(chain, RATE, X_HB=X_HB_pose),
-        "model_based": ModelBasedEstimatorSystem.from_chain(chain, RATE, X_HB=X_HB_pose),
+        "model_based": ModelBasedEstimator.from_chain(chain, RATE, X_HB=X_HB_pose),
     }
 
 

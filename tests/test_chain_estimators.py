@@ -21,7 +21,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from contactkit.common.planar import cross2
 from contactkit.estimators.chain import CompliantChain
 from contactkit.estimators.empirical import EmpiricalContactEstimator, NearestMeanContactClassifier
-from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+from contactkit.estimators.model_based import ModelBasedEstimator
 from contactkit.estimators.spc import SpcEstimator
 from contactkit.estimators.stiffness_chain import StiffnessChainEstimator
 from contactkit.experiments.finger_locations import first_contact
@@ -221,7 +221,7 @@ def test_a_settled_applied_force_on_each_link_the_estimators_can_place(tmp_path)
     points = {label: (p_link, p_s, -p_r) for label, (p_link, p_s, p_r, _) in pushes.items()}
     estimators = {
         "closed_form": StiffnessChainEstimator.from_chain(chain, RATE, friction=True),
-        "model_based": ModelBasedEstimatorSystem.from_chain(chain, RATE),
+        "model_based": ModelBasedEstimator.from_chain(chain, RATE),
         "empirical": EmpiricalContactEstimator.from_chain(chain, classifier, RATE, points),
     }
     _wire(builder, plant, chain, estimators, hand_pose=False)
@@ -291,7 +291,7 @@ def test_the_hand_pushing_a_pole_each_estimator_places_the_contact(tmp_path, lin
         lambda chain: {
             "closed_form": StiffnessChainEstimator.from_chain(chain, RATE, friction=link >= 2, link=link),
             "spc": SpcEstimator.from_chain(chain, RATE),
-            "model_based": ModelBasedEstimatorSystem.from_chain(chain, RATE),
+            "model_based": ModelBasedEstimator.from_chain(chain, RATE),
         },
         push,
     )
@@ -322,7 +322,7 @@ def test_a_pole_pushing_a_still_hand_is_placed_by_the_model_based_estimator(tmp_
     along link 2's normal into it: instants come as the joints turn, each placing the particles
     anew on the chain as it is. Measured: 0.06 mm from the plant's contact point along the link."""
     rig = _pole_rig(
-        tmp_path, False, 2, lambda chain: {"model_based": ModelBasedEstimatorSystem.from_chain(chain, RATE)}, 0.017
+        tmp_path, False, 2, lambda chain: {"model_based": ModelBasedEstimator.from_chain(chain, RATE)}, 0.017
     )
     true_link, true_s, _, _ = rig.true_contact()
     e = rig.estimate("model_based")
@@ -340,7 +340,7 @@ def test_a_chain_at_rest_reports_no_contact_from_the_first_instant(tmp_path):
     estimators = {
         "closed_form": StiffnessChainEstimator.from_chain(chain, RATE),
         "spc": SpcEstimator.from_chain(chain, RATE),
-        "model_based": ModelBasedEstimatorSystem.from_chain(chain, RATE),
+        "model_based": ModelBasedEstimator.from_chain(chain, RATE),
     }
     _wire(builder, plant, chain, estimators, hand_pose=False)
     rig = Rig(builder.Build(), plant, chain, estimators)

@@ -12,7 +12,7 @@ from scipy.optimize import nnls
 from contactkit.common.planar import from_frame
 from contactkit.estimators.model_based import (
     ModelBasedConfig,
-    ModelBasedEstimatorSystem,
+    ModelBasedEstimator,
     _nnls_two,
 )
 from contactkit.experiments.finger_locations import design_contact_locations
@@ -95,7 +95,7 @@ def test_noise_free_collisions_at_the_ten_locations():
 
 
 def test_estimator_system_in_isolation():
-    system = ModelBasedEstimatorSystem(ESTIMATOR, Q0, X_HB, rate=100.0)
+    system = ModelBasedEstimator(ESTIMATOR, Q0, X_HB, rate=100.0)
     context = system.CreateDefaultContext()
     q = Q0 + np.deg2rad([0.5, 2.0, 3.0, 6.0])
     origins, angles = GEOMETRY.link_poses(q)
@@ -124,7 +124,7 @@ def test_estimator_system_in_isolation():
 def _replayed_estimate(score_slices):
     """A noise-free push replayed at 250 Hz through the system: the estimate at its end."""
     q = Q0 + np.deg2rad([0.5, 2.0, 3.0, 6.0])
-    system = ModelBasedEstimatorSystem(ESTIMATOR, Q0, X_HB, rate=250.0, score_slices=score_slices)
+    system = ModelBasedEstimator(ESTIMATOR, Q0, X_HB, rate=250.0, score_slices=score_slices)
     context = system.CreateDefaultContext()
     simulator = Simulator(system, context)
     system.joint_positions_measured_input().FixValue(context, q)
@@ -147,7 +147,7 @@ def test_bad_inputs():
             shadow_finger_model_based(K, ModelBasedConfig(obstacle_radii=radii))
     for bad in (0, 1.5, True):
         with pytest.raises(ValueError, match="score_slices: expected an integer >= 1"):
-            ModelBasedEstimatorSystem(ESTIMATOR, Q0, X_HB, rate=100.0, score_slices=bad)
+            ModelBasedEstimator(ESTIMATOR, Q0, X_HB, rate=100.0, score_slices=bad)
     with pytest.raises(ValueError, match=r"q: expected shape \(4\)"):
         ESTIMATOR.estimate([0.1, 0.2], Q0)
     with pytest.raises(ValueError, match="expected shapes"):
