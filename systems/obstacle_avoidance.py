@@ -65,7 +65,7 @@ class ObstacleAvoidanceSupervisor(ProbingSupervisor):
 
     Ports as `ProbingSupervisor` (inputs `joint_positions_measured`, `hand_pose_measured`,
     `contact_report`; outputs `V_WE_desired`, `finger_posture_commanded`, `estimator_rearm`,
-    `rest_posture_measured`, `phase`, `state`). The posture command is the exploratory posture
+    `rest_posture_measured`, `phase`, `state`, `input_fault`). The posture command is the exploratory posture
     throughout.
 
     Args:

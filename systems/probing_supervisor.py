@@ -19,6 +19,11 @@ wired to the estimators' `rearm` and `rest_posture` inputs, they take the new re
 forget what they saw, inside the Diagram. Once DONE or FAILED, every update asks the Simulator to
 stop (EventStatus.ReachedTermination), so `Simulator.AdvanceTo(t_max)` returns when the task ends.
 
+An update whose inputs are not finite (encoders, hand pose, or a contact report with NaN or inf
+outside its point) cannot be acted on: the supervisor then commands zero hand velocity, holds the
+posture command and the state machine where they are, and raises its `input_fault` flag until a
+finite input arrives, as the other controllers and supervisors do.
+
 `build_probing_demo` wires a station, the estimator(s) of a kind, the adapter and a supervisor
 into one Diagram. A constant `posture_drift` is added to the posture command on its way to the
 plant: the ±3° drift of the real hand (Section IV), hidden from the supervisor, which measures
@@ -39,7 +44,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
-from contactkit.common.validation import as_scalar, as_vector, finite_port_value, port_label
+from contactkit.common.validation import as_scalar, as_vector
 from contactkit.controllers.planar_motion import velocity_toward_unchecked
 from contactkit.estimators.contact_estimator_system import planar_pose
 from contactkit.systems.collision_protocol import CollisionProtocol
@@ -116,17 +121,11 @@ class ProbingConfig(CollisionProtocol):
         return self
 
 
-def as_contact_report(value, system=None) -> ContactReport:
-    """A `contact_report` value as a ContactReport, raising on NaN or inf where a number must be
-    (only the point, x and y, may be NaN: a side-only or indeterminate report); the message names
-    the `system` reading it."""
-    report = ContactReport(np.array(value, dtype=float))
+def is_finite_report(report: ContactReport) -> bool:
+    """Whether a ContactReport holds numbers where it must: only its point, x and y, may be NaN
+    (a side-only or indeterminate report), and nothing may be infinite."""
     determinate, side, x, y, offset, link = report[:].tolist()
-    if not all(map(math.isfinite, (determinate, side, offset, link))) or math.isinf(x) or math.isinf(y):
-        raise ValueError(
-            f"{port_label('contact_report', system)}: expected finite values (NaN allowed only in x, y), got {report}"
-        )
-    return report
+    return all(map(math.isfinite, (determinate, side, offset, link))) and not (math.isinf(x) or math.isinf(y))
 
 
 def state_view(name: str, fields, blocks: dict[str, int]) -> type:
@@ -163,6 +162,7 @@ BASE_FIELDS = [
     "target_y",
     "target_speed",
     "guarded",
+    "input_fault",
 ]
 BASE_BLOCKS = {"rest": 4, "V": 6, "posture": 4, "posture_target": 4}
 
@@ -194,12 +194,14 @@ class ProbingSupervisor(LeafSystem):
         - rest_posture_measured
         - phase
         - state
+        - input_fault
 
     `V_WE_desired` is the hand frame H's spatial velocity [ω; v] in the world (rad/s, m/s),
     saturated at `config.move_speed`; `finger_posture_commanded` the four rest angles (rad);
     `estimator_rearm` the number of baselines so far (the estimators re-arm when it changes);
     `rest_posture_measured` the last baseline (rad); `phase` the current `Phase` (or a
-    subclass's); `state` the whole state vector, laid out as `self.State`.
+    subclass's); `state` the whole state vector, laid out as `self.State`; `input_fault` 1 while
+    the last update saw a non-finite input (and held), else 0.
 
     The default context is the start: BASELINE at time 0, the initial posture, no motion.
 
@@ -240,6 +242,9 @@ class ProbingSupervisor(LeafSystem):
         self._rest_out = self._declare_slice_output("rest_posture_measured", blocks["rest"])
         self._phase_out = self._declare_slice_output("phase", slice(fields["phase"], fields["phase"] + 1))
         self._state_out = self._declare_slice_output("state", slice(0, len(fields)))
+        self._fault_out = self._declare_slice_output(
+            "input_fault", slice(fields["input_fault"], fields["input_fault"] + 1)
+        )
 
     def _declare_slice_output(self, name: str, sl: slice):
         return self.DeclareVectorOutputPort(
@@ -276,6 +281,9 @@ class ProbingSupervisor(LeafSystem):
 
     def state_output(self):
         return self._state_out
+
+    def input_fault_output(self):
+        return self._fault_out
 
     def state(self, context):
         """The state as a namedview on a copy (changing it changes nothing in `context`)."""
@@ -333,13 +341,17 @@ class ProbingSupervisor(LeafSystem):
 
     # -- the update -----------------------------------------------------------------------------------
     def _update(self, context, discrete_state):
-        q = finite_port_value(self._q_port.Eval(context), "joint_positions_measured", self)
+        q = np.array(self._q_port.Eval(context), dtype=float)
         X_WH = self._pose_port.Eval(context)
-        m = Measurement(q, planar_pose(X_WH, X_HB), X_WH, as_contact_report(self._report_port.Eval(context), self))
+        report = ContactReport(np.array(self._report_port.Eval(context), dtype=float))
         x = context.get_discrete_state(self._x).CopyToVector()
         s = self.State(x)
-        V = self._step(s, m, context.get_time())
-        s.V = 0.0 if V is None else V
+        if np.isfinite(q).all() and np.isfinite(X_WH.GetAsMatrix34()).all() and is_finite_report(report):
+            V = self._step(s, Measurement(q, planar_pose(X_WH, X_HB), X_WH, report), context.get_time())
+            s.V = 0.0 if V is None else V
+            s.input_fault = 0.0
+        else:
+            s.V, s.input_fault = 0.0, 1.0  # hold: no motion, the posture command and the phase kept
         discrete_state.set_value(self._x, x)
         if s.phase in (Phase.DONE, Phase.FAILED):
             return EventStatus.ReachedTermination(self, f"the task ended: {Phase(int(s.phase)).name}")

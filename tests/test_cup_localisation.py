@@ -223,7 +223,7 @@ def test_closing_follows_from_the_state_alone_one_update_at_a_time(knowledge):
     np.testing.assert_array_equal(after.posture, [0, 0.2, 0, 0])
 
 
-def test_too_few_contacts_fail_and_nan_raises(knowledge):
+def test_too_few_contacts_fail_and_nan_holds(knowledge):
     sup = CupLocalisationSupervisor(CupConfig(lanes=[0.0, 0.02], min_points=2), knowledge.geometry)
     context = sup.CreateDefaultContext()
     sup.joint_positions_measured_input().FixValue(context, sf.EXPLORATORY_POSTURE)
@@ -235,8 +235,9 @@ def test_too_few_contacts_fail_and_nan_raises(knowledge):
     simulator.AdvanceTo(0.21)
     assert sup.state(context).stage == Stage.PROBE_RETREAT
     sup.joint_positions_measured_input().FixValue(context, np.full(4, np.nan))
-    with pytest.raises(ValueError, match="joint_positions_measured"):
-        simulator.AdvanceTo(0.3)
+    simulator.AdvanceTo(0.3)
+    np.testing.assert_array_equal(sup.V_WE_desired_output().Eval(context), np.zeros(6))
+    assert sup.state(context).stage == Stage.PROBE_RETREAT and sup.input_fault_output().Eval(context)[0] == 1.0
     with pytest.raises(ValueError, match="min_points"):
         CupLocalisationSupervisor(CupConfig(min_points=4))
     with pytest.raises(ValueError, match="obstacle"):

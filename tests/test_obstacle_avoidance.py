@@ -283,15 +283,14 @@ def test_a_finished_supervisor_ends_the_simulation(knowledge):
     assert "FAILED" in status.FormatMessage()
 
 
-def test_the_supervisor_raises_on_nan_inputs(knowledge):
-    bench = _Bench(knowledge)
-    bench.q([np.nan, 0, 0, 0])
-    with pytest.raises(ValueError, match="joint_positions_measured"):
-        bench.step(0.01)
-    bench = _Bench(knowledge)
-    bench.report([np.nan, 1, 0, 0, 0, 1])
-    with pytest.raises(ValueError, match="contact_report"):
-        bench.step(0.01)
+def test_the_supervisor_holds_on_nan_inputs(knowledge):
+    for port, bad in (("q", [np.nan, 0, 0, 0]), ("report", [np.nan, 1, 0, 0, 0, 1])):
+        bench = _Bench(knowledge)
+        getattr(bench, port)(bad)
+        s, V = bench.step(0.01)
+        np.testing.assert_array_equal(V, np.zeros(6))
+        assert s.phase == Phase.BASELINE and s.input_fault == 1.0
+        assert bench.sup.input_fault_output().Eval(bench.context)[0] == 1.0
 
 
 def test_the_supervisor_checks_its_configuration(knowledge):

@@ -335,6 +335,54 @@ def test_supervisor_and_pmp_hold_on_non_finite_input(v, p_drop, index, bad):
         assert pmp.GetOutputPort("input_fault").Eval(pmp_context)[0] == 1.0
 
 
+@SLOW_PROPERTY
+@given(
+    st.sampled_from(["joint_positions_measured", "hand_pose_measured", "contact_report"]), st.integers(0, 5), not_finite
+)
+def test_probing_supervisor_holds_on_non_finite_input(port, index, bad):
+    from contactkit.models import shadow_finger as sf
+    from contactkit.systems.finger_station import X_HB
+    from contactkit.systems.obstacle_avoidance import ObstacleAvoidanceSupervisor
+    from contactkit.systems.probing_supervisor import Phase
+
+    supervisor = ObstacleAvoidanceSupervisor(0.0)
+    context = supervisor.CreateDefaultContext()
+    good = {
+        "joint_positions_measured": np.array(sf.EXPLORATORY_POSTURE, dtype=float),
+        "hand_pose_measured": RigidTransform([0.3, 0.0, 0.3]) @ X_HB.inverse(),
+        "contact_report": np.array([0.0, 0.0, np.nan, np.nan, 0.0, -1.0]),  # no contact: a NaN point is allowed
+    }
+
+    def step(inputs):
+        for name, value in inputs.items():
+            supervisor.GetInputPort(name).FixValue(context, value)
+        context.SetTime(context.get_time() + 1.0 / supervisor.config.rate)
+        _step(supervisor, context)
+        return supervisor.V_WE_desired_output().Eval(context).copy(), supervisor.input_fault_output().Eval(context)[0]
+
+    while supervisor.state(context).phase != Phase.APPROACH:  # the baseline
+        step(good)
+    moving, fault = step(good)  # advancing along the lane
+    assert np.linalg.norm(moving) > 0.0 and fault == 0.0
+    held = supervisor.state(context)
+    bad_inputs = dict(good)
+    if port == "joint_positions_measured":
+        bad_inputs[port] = np.where(np.arange(4) == index % 4, bad, good[port])
+    elif port == "hand_pose_measured":
+        X = good[port].GetAsMatrix34()
+        X[index % 3, 3 * (index // 3)] = bad  # a rotation or a translation entry
+        bad_inputs[port] = RigidTransform(RotationMatrix(X[:, :3]), X[:, 3])
+    else:
+        bad_inputs[port] = good[port].copy()
+        bad_inputs[port][index] = np.inf if index in (2, 3) else bad  # x, y: NaN is a side-only report
+    V, fault = step(bad_inputs)
+    np.testing.assert_array_equal(V, np.zeros(6))
+    np.testing.assert_array_equal(supervisor.finger_posture_commanded_output().Eval(context), held.posture)
+    assert supervisor.state(context).phase == Phase.APPROACH and fault == 1.0
+    V, fault = step(good)
+    assert np.linalg.norm(V) > 0.0 and fault == 0.0
+
+
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_differential_ik_holds_on_non_finite_command(bad):
     from contactkit.controllers.differential_ik import DifferentialIkVelocityIntegrator
