@@ -42,12 +42,14 @@ format: $(STAMP)
 # pyright in basic mode on the library packages ([tool.pyright] in pyproject.toml). The folders are
 # installed as contactkit.<name> (package-dir), which pyright cannot follow through the editable
 # install's import hook, so build/pyright/contactkit/<name> links them under the package name.
+# The pyright wheel bundles its checker and Node.js comes as a wheel: it runs offline. The variable
+# stops its look-up of a newer release on PyPI.
 PACKAGES := common models estimators controllers systems experiments
 typecheck: $(STAMP)
 	mkdir -p build/pyright/contactkit
 	touch build/pyright/contactkit/__init__.py
 	for p in $(PACKAGES); do ln -sfn ../../../$$p build/pyright/contactkit/$$p; done
-	$(BIN)/pyright
+	PYRIGHT_PYTHON_IGNORE_WARNINGS=1 $(BIN)/pyright
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

@@ -211,7 +211,7 @@ class _WrenchToVelocityController(LeafSystem):
         self._fault = self.DeclareVectorOutputPort(
             "input_fault",
             1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._V).get_value()[6]),
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._V).get_value()[6]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc=ticket,
         )
 
@@ -257,7 +257,7 @@ class _WrenchToVelocityController(LeafSystem):
 
     def _update(self, context, discrete_state):
         wrench = np.asarray(self._wrench_port.Eval(context), dtype=float)
-        R_WC = self._pose_port.Eval(context).rotation().matrix()
+        R_WC = self._pose_port.Eval(context).rotation().matrix()  # pyright: ignore[reportAttributeAccessIssue]
         if not (np.isfinite(wrench).all() and np.isfinite(R_WC).all()):
             discrete_state.get_mutable_vector(self._V).SetFromVector(np.r_[np.zeros(6), 1.0])
             return

@@ -58,13 +58,13 @@ def make_differential_ik_parameters(plant, q_nominal, config: DifferentialIkConf
     as_scalar(config.velocity_limit_scale, "config.velocity_limit_scale", low=0.0, high=1.0, low_inclusive=False)
     params = DifferentialInverseKinematicsParameters(n, plant.num_velocities())
     params.set_time_step(config.time_step)
-    params.set_nominal_joint_position(q_nominal)
-    params.set_joint_centering_gain(config.joint_centering_gain * np.eye(n))
+    params.set_nominal_joint_position(q_nominal)  # pyright: ignore[reportArgumentType]
+    params.set_joint_centering_gain(config.joint_centering_gain * np.eye(n))  # pyright: ignore[reportArgumentType]
     params.set_joint_position_limits((plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()))
     scale = config.velocity_limit_scale
     params.set_joint_velocity_limits((scale * plant.GetVelocityLowerLimits(), scale * plant.GetVelocityUpperLimits()))
     s = config.max_linear_speed
-    params.set_end_effector_translational_velocity_limits(-s * np.ones(3), s * np.ones(3))
+    params.set_end_effector_translational_velocity_limits(-s * np.ones(3), s * np.ones(3))  # pyright: ignore[reportArgumentType]
     params.set_end_effector_angular_speed_limit(config.max_angular_speed)
     return params
 
@@ -160,7 +160,7 @@ class DifferentialIkVelocityIntegrator(LeafSystem):
         self._limits = (config.max_linear_speed, config.max_angular_speed)
         self._V_port = self.DeclareVectorInputPort("V_WE_desired", 6)
         # Discrete state: [q_k (n), v_k (n), t_k, input fault].
-        self._state = self.DeclareDiscreteState(np.concatenate([q_initial, np.zeros(self._n), [0.0, 0.0]]))
+        self._state = self.DeclareDiscreteState(np.concatenate([q_initial, np.zeros(self._n), [0.0, 0.0]]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
         self._out = self.DeclareVectorOutputPort(
             "arm_state_desired",

@@ -174,19 +174,19 @@ class PrecisionManipulationPrimitive(LeafSystem):
         period = as_scalar(period, "period", low=0.0, low_inclusive=False)
         self._v_port = self.DeclareVectorInputPort("velocity_reference", 2)
         # [u_left, u_right, input fault]
-        self._state = self.DeclareDiscreteState(BasicVector(np.zeros(3)))
+        self._state = self.DeclareDiscreteState(BasicVector(np.zeros(3)))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         ticket = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort(
             "motor_velocity_command",
             2,
-            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[:2]),
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[:2]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc=ticket,
         )
         self.DeclareVectorOutputPort(
             "input_fault",
             1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[2]),
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[2]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc=ticket,
         )
 

@@ -439,7 +439,7 @@ def _shapes_centre(plant, inspector, body, origin: np.ndarray, z: np.ndarray) ->
     """The mean of the centres of `body`'s collision outlines projected along z (a unit vector of
     its frame) on the plane through `origin`, in the body's frame."""
     e1, e2 = _perpendicular_basis(z)
-    X_bT = RigidTransform(RotationMatrix(np.column_stack([e1, e2, z])), origin)
+    X_bT = RigidTransform(RotationMatrix(np.column_stack([e1, e2, z])), origin)  # pyright: ignore[reportArgumentType, reportCallIssue]
     outlines = _body_outlines(plant, inspector, body, X_bT.inverse())
     cx, cy = np.mean([outline.vertices.mean(axis=0) for outline in outlines], axis=0)
     return X_bT @ np.array([cx, cy, 0.0])
@@ -473,15 +473,15 @@ def make_chain_plant(path_or_url, first_joint: str | None = None):
     ConfigureParser(parser)
     text = str(path_or_url)
     if "://" in text:
-        parser.AddModels(url=text)
+        parser.AddModels(url=text)  # pyright: ignore[reportCallIssue]
     else:
         path = Path(text).expanduser().resolve()
         if not path.is_file():
             raise FileNotFoundError(f"path_or_url: no model file {text!r}")
         package_xml = next((d / "package.xml" for d in path.parents if (d / "package.xml").is_file()), None)
         if package_xml is not None and package_xml.parent != Path(PACKAGE_DIR):
-            parser.package_map().AddPackageXml(str(package_xml))
-        parser.AddModels(file_name=str(path))
+            parser.package_map().AddPackageXml(str(package_xml))  # pyright: ignore[reportArgumentType]
+        parser.AddModels(file_name=str(path))  # pyright: ignore[reportArgumentType]
     if first_joint is not None:
         if not plant.HasJointNamed(first_joint):
             raise ValueError(f"joint {first_joint!r}: no joint of that name in {text!r}")

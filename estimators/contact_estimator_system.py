@@ -60,14 +60,14 @@ class Rearm:
         self._rest = rest
         self.rest_posture_port = system.DeclareVectorInputPort("rest_posture", num_joints)
         self.rearm_port = system.DeclareVectorInputPort("rearm", 1)
-        self._seen = system.DeclareDiscreteState(np.zeros(1))
+        self._seen = system.DeclareDiscreteState(np.zeros(1))  # pyright: ignore[reportArgumentType, reportCallIssue]
         system.DeclarePeriodicUnrestrictedUpdateEvent(period, offset, self._rearm_if_asked)
 
     def _rearm_if_asked(self, context, state):
         """When `rearm` has changed: the system's state as built, at the new rest posture."""
         if not self.rearm_port.HasValue(context):
             return EventStatus.DidNothing()
-        count = self.rearm_port.Eval(context)[0]
+        count = self.rearm_port.Eval(context)[0]  # pyright: ignore[reportIndexIssue]
         if count == context.get_discrete_state(self._seen).get_value()[0]:
             return EventStatus.DidNothing()
         system = self._system
@@ -107,9 +107,9 @@ class ContactEstimatorSystem(LeafSystem):
             if with_hand_pose
             else None
         )
-        self._rest = self.DeclareDiscreteState(as_vector(q_rest, "q_rest", num_joints))
+        self._rest = self.DeclareDiscreteState(as_vector(q_rest, "q_rest", num_joints))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._rearm = Rearm(self, num_joints, self._rest, self._period, self._first_update)
-        self._estimate = self.DeclareDiscreteState(ContactEstimate.indeterminate().to_vector())
+        self._estimate = self.DeclareDiscreteState(ContactEstimate.indeterminate().to_vector())  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._out = self.DeclareAbstractOutputPort(
             "contact_estimate",
             lambda: AbstractValue.Make(ContactEstimate.indeterminate()),
@@ -150,7 +150,10 @@ class ContactEstimatorSystem(LeafSystem):
 
     def _hand_pose(self, context) -> RigidTransform:
         """X_WH from `hand_pose_measured`, the identity when it is not connected (a fixed base)."""
-        return self._pose_port.Eval(context) if self._pose_port.HasValue(context) else _IDENTITY
+        port = self._pose_port
+        if port is None or not port.HasValue(context):
+            return _IDENTITY
+        return port.Eval(context)  # pyright: ignore[reportReturnType]
 
     def _rest_posture(self, context) -> np.ndarray:
         return context.get_discrete_state(self._rest).get_value()

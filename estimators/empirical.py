@@ -160,13 +160,13 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         X, y = validate_data(self, X, y, dtype=np.float64)
         check_classification_targets(y)
         self.classes_, y_index = np.unique(y, return_inverse=True)
-        self.means_ = np.array([X[y_index == c].mean(axis=0) for c in range(len(self.classes_))])
+        self.means_ = np.array([X[y_index == c].mean(axis=0) for c in range(len(self.classes_))])  # pyright: ignore[reportAttributeAccessIssue]
         precisions = None
         if self.metric == "mahalanobis":
             self._fit_covariances(X, y_index, alpha)
             precisions = self.precisions_
         own = _scores(X, self.means_, self.metric, precisions)[np.arange(len(y_index)), y_index]
-        self.concentration_ = _concentration(own, self.metric, X.shape[1])
+        self.concentration_ = _concentration(own, self.metric, X.shape[1])  # pyright: ignore[reportAttributeAccessIssue]
         return self
 
     def _fit_covariances(self, X, y_index, alpha: float) -> None:
@@ -252,7 +252,7 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         for name, value in arrays.items():
             setattr(model, name + "_", value)
         model.concentration_ = float(model.concentration_)
-        model.n_features_in_ = model.means_.shape[1]
+        model.n_features_in_ = model.means_.shape[1]  # pyright: ignore[reportAttributeAccessIssue]
         return model
 
 
@@ -339,7 +339,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
         self._precisions = None if precisions is None else np.array(precisions, dtype=float)
         self._concentration = float(classifier.concentration_)
         self._chain, self._points = self._check_locations(chain, location_points, n)
-        self._scores = self.DeclareDiscreteState(self._scores_of(np.zeros(n)))
+        self._scores = self.DeclareDiscreteState(self._scores_of(np.zeros(n)))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
         scores_ticket = {self.discrete_state_ticket(self._scores)}
         self._location_port = self.DeclareAbstractOutputPort(
@@ -409,7 +409,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
         if self._points is None or location == 0:
             return ContactEstimate.indeterminate(residual=residual)
         link, along, across = self._points[location]
-        origins, angles = self._chain.link_poses(q)
+        origins, angles = self._chain.link_poses(q)  # pyright: ignore[reportOptionalMemberAccess]
         u = np.array([np.cos(angles[link]), np.sin(angles[link])])
         point = origins[link] + along * u + across * np.array([-u[1], u[0]])
         confidence = _probabilities(scores[None, :], self._concentration)[0][winner]

@@ -518,11 +518,11 @@ class ModelBasedEstimator(ContactEstimatorSystem):
         self._slices = int(score_slices)
         self._slice = -(-self._N // self._slices)  # particles per slice, rounded up
         c = estimator.config
-        self._track = self.DeclareDiscreteState(np.zeros(len(_Track.get_fields())))
-        self._q_last = self.DeclareDiscreteState(np.zeros(self._n))  # q at onset or the last instant
-        self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))
-        self._costs = self.DeclareDiscreteState(np.zeros(self._N))
-        self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))
+        self._track = self.DeclareDiscreteState(np.zeros(len(_Track.get_fields())))  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._q_last = self.DeclareDiscreteState(np.zeros(self._n))  # q at onset or the last instant  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._costs = self.DeclareDiscreteState(np.zeros(self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
 
     @classmethod

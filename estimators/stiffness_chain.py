@@ -113,7 +113,7 @@ def _solve_on_link(ox, oy, cos_p, sin_p, dq, k, p: int, friction: bool, length: 
     if friction:
         force = (x[0], x[1])
         f_normal = x[0] * nx + x[1] * ny  # u_p × F
-        s = x[2] / f_normal if abs(f_normal) > 1e-12 else math.nan
+        s = x[2] / f_normal if abs(f_normal) > 1e-12 else math.nan  # pyright: ignore[reportGeneralTypeIssues]
     else:
         force = (x[0] * nx, x[0] * ny)
         s = x[1] / x[0] if abs(x[0]) > 1e-12 else math.nan
@@ -143,7 +143,7 @@ def _solve(q, q0, link_lengths, stiffness, link, friction, tolerance: float = 0.
             determinate = False  # joint p is not turned: the contact is not on link p
         if best is None or (determinate, -residual) > (best[3], -best[2]):
             best = (s, force, residual, determinate, p)
-    s, force, residual, determinate, p = best
+    s, force, residual, determinate, p = best  # pyright: ignore[reportGeneralTypeIssues]
     if (link is None and not determinate) or math.isnan(s):
         return ContactEstimate.indeterminate(None if link is None else p, residual)
     point = np.array([ox[p] + s * cos[p], oy[p] + s * sin[p]])

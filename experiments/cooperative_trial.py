@@ -102,7 +102,7 @@ def run_trial(
         while t < timeout:
             t = min(t + 0.5, timeout)
             simulator.AdvanceTo(t)
-            phase = station.GetOutputPort("human_phase").Eval(station_context)[0]
+            phase = station.GetOutputPort("human_phase").Eval(station_context)[0]  # pyright: ignore[reportIndexIssue]
             box = station.GetOutputPort("box_state").Eval(station_context)
             if _arrived(phase, box, goal):
                 simulator.AdvanceTo(t + hold_time)
@@ -120,12 +120,12 @@ def run_trial(
     arrived = [k for k in range(len(times)) if _arrived(phases[k, 0], boxes[k], goal)]
     completion = times[arrived[0]] - start if arrived else np.nan
     return TrialLog(
-        time=times,
-        arm_state=logs["arm_state"].data().T,
-        box_state=boxes,
-        wrench=logs["wrench_measured"].data().T,
-        command=logs["V_WE_desired"].data().T,
-        phase=phases,
+        time=times,  # pyright: ignore[reportArgumentType]
+        arm_state=logs["arm_state"].data().T,  # pyright: ignore[reportArgumentType]
+        box_state=boxes,  # pyright: ignore[reportArgumentType]
+        wrench=logs["wrench_measured"].data().T,  # pyright: ignore[reportArgumentType]
+        command=logs["V_WE_desired"].data().T,  # pyright: ignore[reportArgumentType]
+        phase=phases,  # pyright: ignore[reportArgumentType]
         completion_time=completion,
         solver_failure=failure,
     )
@@ -154,7 +154,12 @@ class PlateKinematics:
             plant.SetPositions(context, x[:7])
             X = self._frame_C.CalcPoseInWorld(context)
             J = plant.CalcJacobianSpatialVelocity(
-                context, JacobianWrtVariable.kV, self._frame_C, np.zeros(3), world, world
+                context,
+                JacobianWrtVariable.kV,
+                self._frame_C,
+                np.zeros(3),  # pyright: ignore[reportArgumentType]
+                world,
+                world,
             )
             positions.append(X.translation())
             velocities.append(J @ x[7:])

@@ -32,9 +32,9 @@ def _arrow_pose(origin_W: np.ndarray, force_W: np.ndarray) -> tuple[RigidTransfo
     magnitude = float(np.linalg.norm(force_W))
     length = min(FORCE_SCALE * magnitude, MAX_ARROW)
     z = force_W / magnitude if magnitude > 0 else np.array([0.0, 0.0, 1.0])
-    R = RotationMatrix.MakeFromOneVector(z, 2)
+    R = RotationMatrix.MakeFromOneVector(z, 2)  # pyright: ignore[reportArgumentType]
     # The arrow ends at the contact, pointing into the chain as the force does.
-    return RigidTransform(R, origin_W - 0.5 * length * z), length
+    return RigidTransform(R, origin_W - 0.5 * length * z), length  # pyright: ignore[reportArgumentType, reportCallIssue]
 
 
 def write_estimate_recording(path, model: str, chain, log: JointLog, table: dict):
@@ -44,7 +44,7 @@ def write_estimate_recording(path, model: str, chain, log: JointLog, table: dict
     builder = DiagramBuilder()
     builder.AddSystem(plant)
     builder.AddSystem(scene_graph)
-    builder.Connect(plant.get_geometry_pose_output_port(), scene_graph.get_source_pose_port(plant.get_source_id()))
+    builder.Connect(plant.get_geometry_pose_output_port(), scene_graph.get_source_pose_port(plant.get_source_id()))  # pyright: ignore[reportArgumentType]
     builder.Connect(scene_graph.get_query_output_port(), plant.get_geometry_query_input_port())
     meshcat = Meshcat()
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
@@ -68,7 +68,7 @@ def write_estimate_recording(path, model: str, chain, log: JointLog, table: dict
         t = float(log.t[k] - log.t[0])
         context.SetTime(t)
         for joint, value in zip(joints, log.q[k]):
-            joint.set_angle(plant_context, value)
+            joint.set_angle(plant_context, value)  # pyright: ignore[reportAttributeAccessIssue]
         diagram.ForcedPublish(context)
         visible = bool(table["determinate"][k])
         meshcat.SetProperty("estimate", "visible", visible, t)

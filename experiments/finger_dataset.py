@@ -70,7 +70,7 @@ def collision_arrays(records: list[CollisionRecord]) -> dict[str, np.ndarray]:
         "true_rest": np.array([r.true_rest for r in records]),
         "true_stiffness": np.array([r.true_stiffness for r in records]),
         "onset_link": np.array([_NO_LINK if r.onset_link is None else r.onset_link for r in records]),
-        "true_point_W_trajectory": np.concatenate([r.true_point_W_trajectory for r in records]),
+        "true_point_W_trajectory": np.concatenate([r.true_point_W_trajectory for r in records]),  # pyright: ignore[reportArgumentType, reportCallIssue]
     }
 
 

@@ -67,7 +67,7 @@ class DemoGroundTruthRecorder(LeafSystem):
         self._truth_port = self.DeclareAbstractInputPort("contact_ground_truth", AbstractValue.Make(ContactTruth()))
         self._finger_port = self.DeclareVectorInputPort("finger_state_true", 8)
         self._pose_port = self.DeclareAbstractInputPort("hand_pose_measured", AbstractValue.Make(RigidTransform()))
-        self._record = self.DeclareDiscreteState(np.array([0.0, np.nan, 0.0]))
+        self._record = self.DeclareDiscreteState(np.array([0.0, np.nan, 0.0]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
 
     def record(self, context) -> np.ndarray:
@@ -81,12 +81,12 @@ class DemoGroundTruthRecorder(LeafSystem):
     def _observe(self, context, record: np.ndarray) -> np.ndarray:
         # Every fact is an "ever" or a "first", so observing the same state twice changes nothing.
         truth = self._truth_port.Eval(context)
-        if truth.in_contact:
-            record[PEAK_FORCE] = max(record[PEAK_FORCE], max(float(np.linalg.norm(p.force_W)) for p in truth.points))
-        if self._avoidance and (truth.in_contact or np.isnan(record[TRUE_SIDE])):
+        if truth.in_contact:  # pyright: ignore[reportAttributeAccessIssue]
+            record[PEAK_FORCE] = max(record[PEAK_FORCE], max(float(np.linalg.norm(p.force_W)) for p in truth.points))  # pyright: ignore[reportAttributeAccessIssue]
+        if self._avoidance and (truth.in_contact or np.isnan(record[TRUE_SIDE])):  # pyright: ignore[reportAttributeAccessIssue]
             s = self._State(self._state_port.Eval(context))
             if (
-                truth.in_contact
+                truth.in_contact  # pyright: ignore[reportAttributeAccessIssue]
                 and s.phase in (Phase.MOVE, Phase.FAILED)
                 and s.stage in (AvoidanceStage.SIDESTEP, AvoidanceStage.PASS)
             ):
@@ -101,8 +101,8 @@ class DemoGroundTruthRecorder(LeafSystem):
         link = None if contact is None else LINK_OF_BODY[contact.body]
         if link is None or link < 1:
             return 0.0
-        q = self._finger_port.Eval(context)[:4]
-        point_B = to_frame(planar_pose(self._pose_port.Eval(context), X_HB), contact.point_W)
+        q = self._finger_port.Eval(context)[:4]  # pyright: ignore[reportIndexIssue]
+        point_B = to_frame(planar_pose(self._pose_port.Eval(context), X_HB), contact.point_W)  # pyright: ignore[reportArgumentType, reportOptionalMemberAccess]
         distance, _ = self._knowledge.geometry.link_coordinates(q, link, point_B)
         b = self._knowledge.bins.bin_of_point(link, distance)
         return 0.0 if b is None else (1.0 if self._knowledge.bins.side(b) == "right" else -1.0)

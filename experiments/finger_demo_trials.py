@@ -201,7 +201,7 @@ class DemoTrialRunner:
         self.demo = builder.AddNamedSystem("demo", loop)
         self.recorder = builder.AddNamedSystem(
             "ground_truth_recorder",
-            DemoGroundTruthRecorder(loop.supervisor, knowledge, scenario.time_step, demo == "obstacle_avoidance"),
+            DemoGroundTruthRecorder(loop.supervisor, knowledge, scenario.time_step, demo == "obstacle_avoidance"),  # pyright: ignore[reportAttributeAccessIssue]
         )
         for port in ("supervisor_state", "contact_ground_truth", "finger_state_true", "hand_pose_measured"):
             builder.Connect(loop.GetOutputPort(port), self.recorder.GetInputPort(port))
@@ -224,10 +224,10 @@ class DemoTrialRunner:
 
     def outcome(self, context) -> dict:
         """The trial's outcome (experiments.finger_demo_evaluation) at the end of a run in `context`."""
-        supervisor = self.demo.supervisor
+        supervisor = self.demo.supervisor  # pyright: ignore[reportAttributeAccessIssue]
         supervisor_context = supervisor.GetMyContextFromRoot(context)
         s = supervisor.state(supervisor_context)
-        record = self.recorder.record(self.recorder.GetMyContextFromRoot(context))
+        record = self.recorder.record(self.recorder.GetMyContextFromRoot(context))  # pyright: ignore[reportAttributeAccessIssue]
         if self.demo_name == "obstacle_avoidance":
             return avoidance_outcome(s, record)
         return cup_outcome(
@@ -235,8 +235,8 @@ class DemoTrialRunner:
             record,
             supervisor.rim_estimate_output().Eval(supervisor_context),
             supervisor.probe_points(supervisor_context),
-            self.demo.GetOutputPort("contact_ground_truth").Eval(self.demo.GetMyContextFromRoot(context)),
-            self.demo.scenario.pole_xy,
+            self.demo.GetOutputPort("contact_ground_truth").Eval(self.demo.GetMyContextFromRoot(context)),  # pyright: ignore[reportArgumentType]
+            self.demo.scenario.pole_xy,  # pyright: ignore[reportAttributeAccessIssue]
             supervisor.cup.cup_radius,
         )
 

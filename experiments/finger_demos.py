@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
+from typing import Any
 
 from joblib import Parallel, delayed
 from tqdm import tqdm
@@ -122,12 +123,12 @@ def run_finger_demos(
     outcomes: dict = {}
     with tqdm(total=total, desc="demo trials", unit="trial", disable=not progress) as bar:
         for result in jobs_iter:
-            for demo, kind, side_only, outcome in result:
+            for demo, kind, side_only, outcome in result:  # pyright: ignore[reportOptionalIterable]
                 key = f"{kind}_side_only" if side_only else kind
                 outcomes.setdefault(demo, {}).setdefault(key, []).append(outcome)
-            bar.update(len(result))
+            bar.update(len(result))  # pyright: ignore[reportArgumentType]
     demos_seconds = time.perf_counter() - started
-    results = {
+    results: dict[str, Any] = {
         "obstacle_avoidance": {k: summarise_avoidance(v) for k, v in outcomes.get("obstacle_avoidance", {}).items()},
         "cup_localisation": {k: summarise_cup(v) for k, v in outcomes.get("cup_localisation", {}).items()},
     }

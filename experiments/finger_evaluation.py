@@ -69,7 +69,7 @@ def table6_metrics(
     precision = np.diag(table[:n])[predicted > 0] / predicted[predicted > 0]
     determinate = [(loc, out) for loc, out in zip(locations, outputs) if out.bin is not None]
     link_hits = [out.link == location_links[loc] for loc, out in determinate]
-    side_hits = [bins.side(out.bin) == bins.side(loc) for loc, out in determinate]
+    side_hits = [bins.side(out.bin) == bins.side(loc) for loc, out in determinate]  # pyright: ignore[reportArgumentType]
     finite_errors = [e for e in (errors_mm or []) if np.isfinite(e)]
     return {
         "exact_rate": 100.0 * float(np.mean(recall[per_location > 0])),
@@ -107,7 +107,7 @@ def rates_vs_truth(outputs: list[MethodOutput], records, bins: ContactBins) -> d
     ]
     links = [(o.link == r.true_link, on_knuckle(r.true_link, r.true_distance)) for o, r in judged]
     true_bins = [(o.bin, bins.bin_of_point(r.true_link, r.true_distance)) for o, r in judged]
-    sides = [bins.side(b) == bins.side(t) for b, t in true_bins if t is not None]
+    sides = [bins.side(b) == bins.side(t) for b, t in true_bins if t is not None]  # pyright: ignore[reportArgumentType]
 
     def rate(hits):
         return 100.0 * float(np.mean(hits)) if hits else None

@@ -101,7 +101,7 @@ def exposed_ranges(
     """Per phalanx: the (y_min, y_max) of pole offsets in `y_range` (default: the collision region)
     whose first contact is on it, and the (s_min, s_max) stretch of the link touched there (clipped
     to the link)."""
-    ys = np.linspace(*y_range, samples)
+    ys = np.linspace(*y_range, samples)  # pyright: ignore[reportCallIssue]
     contacts = [first_contact(geometry, q, y) for y in ys]
     ranges = {}
     for link in range(1, geometry.num_links):

@@ -120,6 +120,8 @@ def spc(record: CollisionRecord, ctx: MethodContext) -> MethodOutput:
 
 
 def model_based(record: CollisionRecord, ctx: MethodContext) -> MethodOutput:
+    if ctx.model_based is None:
+        raise ValueError("ctx.model_based: expected the model-based scorer, got None")
     estimate = ctx.model_based.estimate_trajectory(record.q, record.hand_pose, record.q_rest)
     return output_from_estimate(ctx, record, estimate)
 

@@ -120,7 +120,7 @@ class FingerCollisionRunner:
         self.context = self.diagram.CreateDefaultContext()
         self.plant = self.diagram.GetSubsystemByName("plant")
         self._plant_context = self.plant.GetMyMutableContextFromRoot(self.context)
-        self._hand = self.plant.GetModelInstanceByName("hand")
+        self._hand = self.plant.GetModelInstanceByName("hand")  # pyright: ignore[reportAttributeAccessIssue]
         self._q_port = self.diagram.GetOutputPort("joint_positions_measured")
         self._pose_port = self.diagram.GetOutputPort("hand_pose_measured")
         self._truth_port = self.diagram.GetOutputPort("contact_ground_truth")
@@ -157,13 +157,13 @@ class FingerCollisionRunner:
         """(time, encoder reading, planar pose of B) now."""
         return (
             self.context.get_time(),
-            self._q_port.Eval(self.context).copy(),
-            planar_pose(self._pose_port.Eval(self.context), X_HB),
+            self._q_port.Eval(self.context).copy(),  # pyright: ignore[reportAttributeAccessIssue]
+            planar_pose(self._pose_port.Eval(self.context), X_HB),  # pyright: ignore[reportArgumentType]
         )
 
     def true_contact_point(self) -> np.ndarray:
         """Ground truth (evaluation only): the dominant contact point in the world, NaN if none."""
-        truth = self._truth_port.Eval(self.context).dominant()
+        truth = self._truth_port.Eval(self.context).dominant()  # pyright: ignore[reportAttributeAccessIssue]
         return np.full(3, np.nan) if truth is None else np.asarray(truth.point_W)
 
     def run(self, trial: CollisionTrial) -> CollisionRecord:
@@ -201,7 +201,7 @@ class FingerCollisionRunner:
         return self._record(trial, x_onset is not None, trajectory, q_rest, rest, onset_link)
 
     def _touched_link(self) -> int | None:
-        truth = self._truth_port.Eval(self.context).dominant()
+        truth = self._truth_port.Eval(self.context).dominant()  # pyright: ignore[reportAttributeAccessIssue]
         return None if truth is None else LINK_OF_BODY[truth.body]
 
     def _record(self, trial, onset, trajectory, q_rest, true_rest, onset_link) -> CollisionRecord:
@@ -209,8 +209,8 @@ class FingerCollisionRunner:
         q = np.array([s[1] for s in trajectory])
         poses = np.array([s[2] for s in trajectory])
         truth_path = np.array([s[3] for s in trajectory])
-        truth = self._truth_port.Eval(self.context).dominant()
-        q_true = self.plant.GetPositions(self._plant_context, self._hand)
+        truth = self._truth_port.Eval(self.context).dominant()  # pyright: ignore[reportAttributeAccessIssue]
+        q_true = self.plant.GetPositions(self._plant_context, self._hand)  # pyright: ignore[reportAttributeAccessIssue]
         if truth is None:
             link, distance = None, np.nan
             point_B = point_W = force_W = np.full(3, np.nan)

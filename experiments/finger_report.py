@@ -100,6 +100,7 @@ def locations_markdown(locations) -> str:
 
 def _plot_locations(path, geometry, locations, bins):
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
 
     from contactkit.common.planar import outline
 
@@ -117,7 +118,7 @@ def _plot_locations(path, geometry, locations, bins):
     for loc in locations:
         ax.plot(100 * loc.point[0], 100 * loc.point[1], "o", color="tab:red")
         ax.annotate(str(loc.number), 100 * loc.point, textcoords="offset points", xytext=(6, -4))
-        ax.add_patch(plt.Circle((100 * loc.pole_x, 100 * loc.pole_y), 1.0, fill=False, color="tab:red", alpha=0.3))
+        ax.add_patch(Circle((100 * loc.pole_x, 100 * loc.pole_y), 1.0, fill=False, color="tab:red", alpha=0.3))
     ax.axhspan(-100 * r, 100 * r, color="tab:green", alpha=0.06, label="forearm band")
     ax.set_aspect("equal")
     ax.set_xlabel("x along the forearm axis (cm)")
@@ -139,7 +140,7 @@ def _plot_clusters(path, records):
             [np.rad2deg(r.displacement) for r in records if r.trial.location == location and r.trial.split == "test"]
         )
         if len(d):
-            ax.scatter(d[:, 3], d[:, 2], d[:, 1], s=6, color=cmap(location - 1), label=str(location))
+            ax.scatter(d[:, 3], d[:, 2], d[:, 1], s=6, color=cmap(location - 1), label=str(location))  # pyright: ignore[reportArgumentType]
     ax.set_xlabel("MF1 (deg)")
     ax.set_ylabel("MF2 (deg)")
     ax.set_zlabel("MF3 (deg)")
@@ -325,7 +326,7 @@ def write_report(
             ),
             "",
         ]
-    sections += ["## Where and why we differ from the paper", "", differences(results, slid, gauge), ""]
+    sections += ["## Where and why we differ from the paper", "", differences(results, float(slid), gauge), ""]
     if extra_markdown:
         sections += [extra_markdown, ""]
     write_text_atomic(out / "report.md", "\n".join(sections))

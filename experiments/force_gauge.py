@@ -85,7 +85,7 @@ def run_force_gauge(
     `noisy=False` turns the gauge and operator errors off; encoder noise is the station's own.
     """
     plant = runner.plant
-    hand = plant.GetModelInstanceByName("hand")
+    hand = plant.GetModelInstanceByName("hand")  # pyright: ignore[reportAttributeAccessIssue]
     lengths = shadow_finger.LINK_LENGTHS
     rest = shadow_finger.EXPLORATORY_POSTURE
     port = runner.diagram.GetInputPort("applied_spatial_force")
@@ -93,7 +93,7 @@ def run_force_gauge(
     seed = runner.scenario.seed
     n_avg = max(int(round(protocol.average_time * runner.scenario.sensing_rate)), 1)
     for link, body_name in enumerate(shadow_finger.LINK_NAMES):
-        body = plant.GetBodyByName(body_name, hand)
+        body = plant.GetBodyByName(body_name, hand)  # pyright: ignore[reportAttributeAccessIssue]
         for p, force in enumerate(press_forces(protocol, link)):
             rng = rng_for(seed, "force_gauge", link, p)
             placement = protocol.placement_error * rng.standard_normal() if noisy else 0.0
@@ -111,8 +111,8 @@ def run_force_gauge(
             push_W = np.array([np.cos(push_angle_B + pose_B[2]), np.sin(push_angle_B + pose_B[2]), 0.0])
             applied = ExternallyAppliedSpatialForce()
             applied.body_index = body.index()
-            applied.p_BoBq_B = np.array([lengths[link] + placement, 0.0, 0.0])
-            applied.F_Bq_W = SpatialForce(np.zeros(3), force * push_W)
+            applied.p_BoBq_B = np.array([lengths[link] + placement, 0.0, 0.0])  # pyright: ignore[reportAttributeAccessIssue]
+            applied.F_Bq_W = SpatialForce(np.zeros(3), force * push_W)  # pyright: ignore[reportArgumentType]
             port.FixValue(runner.context, [applied])
             runner.advance(protocol.settle_time)
             q = _average(runner, n_avg)

@@ -80,8 +80,8 @@ class GroundTruthTap:
             chosen = next((f for f in recent if abs(f[0] - event.sample_time) < 1e-9), None)
             truth = None if chosen is None else self.features_at(event.sample_time, chosen[2])
             if truth is not None:
-                camera = observation_features(chosen[1], self._fingers, chosen[2], self._params)
-                self.samples.append((event.mode, *camera, *truth, event.sample_time))
+                camera = observation_features(chosen[1], self._fingers, chosen[2], self._params)  # pyright: ignore[reportOptionalSubscript]
+                self.samples.append((event.mode, *camera, *truth, event.sample_time))  # pyright: ignore[reportOptionalIterable]
             if event.mode in ("drop", "stuck"):
                 self.ended = event.mode
 

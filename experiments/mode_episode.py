@@ -82,11 +82,11 @@ class EpisodeRunner:
         d.SetDefaultContext(ctx)
         ctx.SetTime(0.0)
         reset_to_grasp(self.station, d.GetMutableSubsystemContext(self.station, ctx), self.grasp)
-        camera = self.station.GetSubsystemByName("camera")
+        camera = self.station.GetSubsystemByName("camera")  # pyright: ignore[reportAttributeAccessIssue]
         camera.SetNoiseSeed(camera.GetMyMutableContextFromRoot(ctx), seed, episode)
         schedule = random_schedule(seed, episode, duration)
         commander = d.GetSubsystemByName("commander")
-        commander.set_schedule(commander.GetMyMutableContextFromRoot(ctx), schedule)
+        commander.set_schedule(commander.GetMyMutableContextFromRoot(ctx), schedule)  # pyright: ignore[reportAttributeAccessIssue]
         self.simulator.Initialize()
         rate = self.scenario.camera.rate
         labeller = ModeLabeller(self.rules, rate)
@@ -104,16 +104,16 @@ class EpisodeRunner:
             self.simulator.AdvanceTo(t)
             obs = obs_port.Eval(s_ctx)
             pose = None
-            if obs.object_visible:
-                pose = obs.markers["object"]
-                recent.append((obs.time, obs, reference_port.Eval(c_ctx).copy()))
+            if obs.object_visible:  # pyright: ignore[reportAttributeAccessIssue]
+                pose = obs.markers["object"]  # pyright: ignore[reportAttributeAccessIssue]
+                recent.append((obs.time, obs, reference_port.Eval(c_ctx).copy()))  # pyright: ignore[reportAttributeAccessIssue]
             if self.tap is not None:
                 self.tap.observe(s_ctx, recent, reference_port.Eval(c_ctx), schedule.segment_start(t))
-            tips = {s: obs.markers[f"{s}_distal"] for s in ("left", "right")}
-            for event in labeller.step(obs.time, pose, tips, schedule.segment_start(t)) if ended == "timeout" else []:
+            tips = {s: obs.markers[f"{s}_distal"] for s in ("left", "right")}  # pyright: ignore[reportAttributeAccessIssue]
+            for event in labeller.step(obs.time, pose, tips, schedule.segment_start(t)) if ended == "timeout" else []:  # pyright: ignore[reportAttributeAccessIssue]
                 chosen = next((f for f in recent if abs(f[0] - event.sample_time) < 1e-9), None)
                 if chosen is not None:
-                    features, baseline = observation_features(chosen[1], self.fingers, chosen[2], self.feature_params)
+                    features, baseline = observation_features(chosen[1], self.fingers, chosen[2], self.feature_params)  # pyright: ignore[reportGeneralTypeIssues]
                     samples.append((event.mode, features, baseline, event.sample_time))
                     if self.tap is not None:
                         truths.append(self.tap.features_at(event.sample_time, chosen[2]))
@@ -127,7 +127,7 @@ class EpisodeRunner:
             result["oracle_samples"], result["oracle_ended"] = self.tap.samples, self.tap.ended
         if self.supervised:
             guard = d.GetSubsystemByName("supervisor")
-            result["interventions"] = int(guard.GetOutputPort("interventions").Eval(guard.GetMyContextFromRoot(ctx))[0])
+            result["interventions"] = int(guard.GetOutputPort("interventions").Eval(guard.GetMyContextFromRoot(ctx))[0])  # pyright: ignore[reportIndexIssue]
         return result
 
 

@@ -216,7 +216,7 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
                     picked.append(i)
             selection.append((job.key, np.asarray(picked, dtype=np.int64)))
             if oracle is not None:
-                oracle_selection.append((job.key, oracle.take(v, o, chunk)))
+                oracle_selection.append((job.key, oracle.take(v, o, chunk)))  # pyright: ignore[reportOptionalMemberAccess]
     stats = {
         f"{v}/{o}": {"episodes": s["next"], "sim_time": s["sim_time"], "ended": s["ended"], "detected": s["detected"]}
         for (v, o), s in state.items()

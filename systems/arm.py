@@ -47,7 +47,7 @@ def add_model(plant: MultibodyPlant, filename: str, name: str):
     """Parses `models/urdf/<filename>` into `plant` as a model instance called `name`."""
     parser = Parser(plant)
     ConfigureParser(parser)
-    (instance,) = parser.AddModels(url=model_url(filename))
+    (instance,) = parser.AddModels(url=model_url(filename))  # pyright: ignore[reportCallIssue]
     plant.RenameModelInstance(instance, name)
     return instance
 

@@ -256,7 +256,7 @@ def _add_chain_posture_input(builder, plant, scenario, hand) -> None:
     selection = np.zeros((2 * len(actuators), len(scenario.joints)))
     for row, actuator in enumerate(actuators):
         selection[row, scenario.joints.index(actuator.joint().name())] = 1.0
-    posture = builder.AddNamedSystem("finger_posture_desired_state", MatrixGain(selection))
+    posture = builder.AddNamedSystem("finger_posture_desired_state", MatrixGain(selection))  # pyright: ignore[reportArgumentType]
     builder.Connect(posture.get_output_port(), plant.get_desired_state_input_port(hand))
     builder.ExportInput(posture.get_input_port(), "finger_posture_commanded")
 
@@ -265,6 +265,8 @@ def arm_control_plant(scenario: CompliantChainStationScenario):
     """The arm's control plant (the arm alone, welded as in the directives), its hand frame H and
     the arm's start configuration (the IK solution of `arm.initial_hand_pose`): (plant, frame, q0)."""
     config = scenario.arm
+    if config is None:
+        raise ValueError("scenario.arm: expected the arm carrying the hand, got None (a hand fixed by the directives)")
     hand_mount = _welds_of_child(scenario.directives, f"{scenario.hand}::{scenario.hand_frame}")
     hand_mount = [w for w in hand_mount if w.parent.startswith(f"{config.model}::")]
     if len(hand_mount) != 1:
@@ -340,7 +342,7 @@ def _chain_state_output(builder, plant, hand, joints):
     for row, (iq, iv) in enumerate(zip(q_index, v_index)):
         selection[row, iq] = 1.0
         selection[len(joints) + row, n_q + iv] = 1.0
-    select = builder.AddNamedSystem("chain_state_selection", MatrixGain(selection))
+    select = builder.AddNamedSystem("chain_state_selection", MatrixGain(selection))  # pyright: ignore[reportArgumentType]
     builder.Connect(plant.get_state_output_port(hand), select.get_input_port())
     return select.get_output_port(), q_index
 
@@ -453,8 +455,8 @@ def MakeCompliantChainStation(scenario: CompliantChainStationScenario, meshcat=N
             seed=scenario.seed,
         ),
     )
-    builder.Connect(plant.get_state_output_port(hand), encoder.state_input())
-    builder.ExportOutput(encoder.joint_positions_measured_output(), "joint_positions_measured")
+    builder.Connect(plant.get_state_output_port(hand), encoder.state_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.ExportOutput(encoder.joint_positions_measured_output(), "joint_positions_measured")  # pyright: ignore[reportAttributeAccessIssue]
 
     frame_H = plant.GetFrameByName(scenario.hand_frame, hand)
     hand_pose = builder.AddNamedSystem(
@@ -466,17 +468,17 @@ def MakeCompliantChainStation(scenario: CompliantChainStationScenario, meshcat=N
             None if frame_H.index() == frame_H.body().body_frame().index() else frame_H.GetFixedPoseInBodyFrame(),
         ),
     )
-    builder.Connect(plant.get_body_poses_output_port(), hand_pose.body_poses_input())
-    builder.ExportOutput(hand_pose.pose_output(), "hand_pose_measured")
+    builder.Connect(plant.get_body_poses_output_port(), hand_pose.body_poses_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.ExportOutput(hand_pose.pose_output(), "hand_pose_measured")  # pyright: ignore[reportAttributeAccessIssue]
     if arm is not None:
         builder.ExportOutput(plant.get_state_output_port(arm), "arm_state_measured")
     builder.ExportOutput(chain_state, "finger_state_true")
 
     truth = builder.AddNamedSystem("contact_truth", ContactGroundTruth(plant, hand))
-    builder.Connect(plant.get_contact_results_output_port(), truth.contact_results_input())
-    builder.ExportOutput(truth.contact_ground_truth_output(), "contact_ground_truth")
+    builder.Connect(plant.get_contact_results_output_port(), truth.contact_results_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.ExportOutput(truth.contact_ground_truth_output(), "contact_ground_truth")  # pyright: ignore[reportAttributeAccessIssue]
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
     diagram = finish_station(builder, scene_graph, meshcat, "compliant_chain_station")
-    diagram.scenario = scenario
+    diagram.scenario = scenario  # pyright: ignore[reportAttributeAccessIssue]
     return diagram

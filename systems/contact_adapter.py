@@ -79,8 +79,8 @@ class FingerKnowledge:
         object.__setattr__(self, "stiffness", as_positive_vector(self.stiffness, "stiffness", 4))
         object.__setattr__(self, "side_split", as_scalar(self.side_split, "side_split"))
         numbers = [loc.number for loc in self.locations]
-        if numbers != list(range(1, self.bins.count + 1)):
-            raise ValueError(f"locations: expected numbers 1..{self.bins.count}, got {numbers}")
+        if numbers != list(range(1, self.bins.count + 1)):  # pyright: ignore[reportAttributeAccessIssue]
+            raise ValueError(f"locations: expected numbers 1..{self.bins.count}, got {numbers}")  # pyright: ignore[reportAttributeAccessIssue]
 
 
 class ContactReportAdapter(LeafSystem):
@@ -131,9 +131,9 @@ class ContactReportAdapter(LeafSystem):
             for i in range(as_index(num_estimates, "num_estimates", 1, 100))
         ]
         self._empty = np.array([0.0, 0.0, np.nan, np.nan, self._offset, -1.0])
-        self._report = self.DeclareDiscreteState(self._empty.copy())
+        self._report = self.DeclareDiscreteState(self._empty.copy())  # pyright: ignore[reportArgumentType, reportCallIssue]
         # The estimate the current world point came from (to place it at the pose it appeared at).
-        self._source = self.DeclareDiscreteState(ContactEstimate.indeterminate().to_vector())
+        self._source = self.DeclareDiscreteState(ContactEstimate.indeterminate().to_vector())  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self._out = self.DeclareVectorOutputPort(
             "contact_report",
@@ -171,25 +171,25 @@ class ContactReportAdapter(LeafSystem):
         if self._side_only:
             point_W = (np.nan, np.nan)
         else:
-            point_W = transform_points(planar_pose(self._pose_port.Eval(context), X_HB), point_B[None, :])[0]
+            point_W = transform_points(planar_pose(self._pose_port.Eval(context), X_HB), point_B[None, :])[0]  # pyright: ignore[reportArgumentType]
         discrete_state.set_value(self._report, [1.0, side, *point_W, self._offset, link])
 
     def _best_estimate(self, context) -> ContactEstimate:
         estimates = [port.Eval(context) for port in self._estimate_ports]
-        determinate = [e for e in estimates if e.determinate]
-        return min(determinate, key=lambda e: e.residual) if determinate else estimates[0]
+        determinate = [e for e in estimates if e.determinate]  # pyright: ignore[reportAttributeAccessIssue]
+        return min(determinate, key=lambda e: e.residual) if determinate else estimates[0]  # pyright: ignore[reportAttributeAccessIssue, reportReturnType]
 
     def _from_estimate(self, estimate: ContactEstimate):
         """(link, side, point in B) of a determinate estimate on a phalanx, else None."""
         if not estimate.determinate or estimate.link is None or estimate.link < 1:
             return None
-        b = self._knowledge.bins.bin_of_point(estimate.link, estimate.distance)
+        b = self._knowledge.bins.bin_of_point(estimate.link, estimate.distance)  # pyright: ignore[reportAttributeAccessIssue]
         if b is None:
             return None
         return estimate.link, self._side(b), np.asarray(estimate.point, dtype=float)
 
     def _side(self, bin_number: int) -> float:
-        return 1.0 if self._knowledge.bins.side(bin_number) == "right" else -1.0
+        return 1.0 if self._knowledge.bins.side(bin_number) == "right" else -1.0  # pyright: ignore[reportAttributeAccessIssue]
 
 
 def _closed_form(knowledge: FingerKnowledge, rate: float):
@@ -211,7 +211,7 @@ def _empirical_cosine(knowledge: FingerKnowledge, rate: float):
     q0, chain = shadow_finger.EXPLORATORY_POSTURE, knowledge.geometry
     # Each location's nominal contact point in its link's frame: (link, along, across).
     points = {loc.number: (loc.link, *chain.link_coordinates(q0, loc.link, loc.point)) for loc in knowledge.locations}
-    return [EmpiricalContactEstimator(knowledge.classifier, q0, rate, chain, points)], 0.0
+    return [EmpiricalContactEstimator(knowledge.classifier, q0, rate, chain, points)], 0.0  # pyright: ignore[reportArgumentType]
 
 
 def _model_based(knowledge: FingerKnowledge, rate: float):

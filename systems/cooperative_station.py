@@ -53,9 +53,9 @@ FT_JOINT = "ft_measurement"
 PLATE_SIDE = 0.15  # m, coop_ft_plate.urdf
 PLATE_THICKNESS = 0.006  # m
 # C on the plate's contact face, z pointing back to the plate (Section II-A): a half turn about x.
-X_PC = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, PLATE_THICKNESS])
+X_PC = RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, PLATE_THICKNESS])  # pyright: ignore[reportArgumentType, reportCallIssue]
 # The plate's origin in the flange frame: behind the sensor's 33.3 mm body (coop_ft_plate.urdf).
-X_FP = RigidTransform([0.0, 0.0, 0.0333])
+X_FP = RigidTransform([0.0, 0.0, 0.0333])  # pyright: ignore[reportArgumentType, reportCallIssue]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -143,12 +143,12 @@ def initial_contact_pose(scenario: CooperativeStationScenario) -> RigidTransform
     """X_WC0: where the plate's contact frame starts."""
     p = as_vector(scenario.contact_position, "scenario.contact_position", 3)
     yaw = np.deg2rad(as_scalar(scenario.contact_yaw_deg, "scenario.contact_yaw_deg"))
-    return RigidTransform(RotationMatrix.MakeZRotation(yaw) @ R_WC_FORWARD, p)
+    return RigidTransform(RotationMatrix.MakeZRotation(yaw) @ R_WC_FORWARD, p)  # pyright: ignore[reportArgumentType, reportCallIssue]
 
 
 def box_in_contact_frame(box: BoxModel) -> RigidTransform:
     """X_CB of a box resting flush on the plate: B's axes are C's, its centre d/2 behind the face."""
-    return RigidTransform([0.0, 0.0, -box.size[2] / 2.0])
+    return RigidTransform([0.0, 0.0, -box.size[2] / 2.0])  # pyright: ignore[reportArgumentType, reportCallIssue]
 
 
 def hand_points(box: BoxModel) -> np.ndarray:
@@ -225,18 +225,18 @@ def MakeCooperativeStation(
     sensor = builder.AddNamedSystem(
         "ft_sensor", ForceTorqueSensor(int(joint.index()), X_JcC, scenario.ft, seed=scenario.seed)
     )
-    builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_forces_input())
+    builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_forces_input())  # pyright: ignore[reportAttributeAccessIssue]
 
     contact_pose = builder.AddNamedSystem(
         "contact_frame_pose", BodyPoseOutput(plant, plant.GetBodyByName("plate", tool), "X_WC", X_BF=X_PC)
     )
-    builder.Connect(plant.get_body_poses_output_port(), contact_pose.body_poses_input())
+    builder.Connect(plant.get_body_poses_output_port(), contact_pose.body_poses_input())  # pyright: ignore[reportAttributeAccessIssue]
 
     controller_cls = SinglePointController if scenario.method == "sp" else ExtendedPatchController
     controller = builder.AddNamedSystem("wrench_controller", controller_cls(control))
-    builder.Connect(sensor.wrench_measured_output(), controller.wrench_measured_input())
-    builder.Connect(contact_pose.pose_output(), controller.X_WC_input())
-    builder.Connect(controller.V_WE_desired_output(), velocity_control.V_WE_desired_input())
+    builder.Connect(sensor.wrench_measured_output(), controller.wrench_measured_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.Connect(contact_pose.pose_output(), controller.X_WC_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.Connect(controller.V_WE_desired_output(), velocity_control.V_WE_desired_input())  # pyright: ignore[reportAttributeAccessIssue]
 
     human = builder.AddNamedSystem(
         "human_partner",
@@ -251,21 +251,21 @@ def MakeCooperativeStation(
             seed=derived_seed(scenario.seed, "motor_noise"),
         ),
     )
-    builder.Connect(plant.get_state_output_port(box), human.box_state_input())
-    builder.Connect(human.applied_spatial_force_output(), plant.get_applied_spatial_force_input_port())
+    builder.Connect(plant.get_state_output_port(box), human.box_state_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.Connect(human.applied_spatial_force_output(), plant.get_applied_spatial_force_input_port())  # pyright: ignore[reportAttributeAccessIssue]
 
     if meshcat is not None:  # the person, and the camera on the box from beside the robot
         hands = builder.AddNamedSystem(
             "person_visual", PersonHandsVisual(meshcat, box_body.index(), hand_points(box_model))
         )
-        builder.Connect(plant.get_body_poses_output_port(), hands.body_poses_input())
+        builder.Connect(plant.get_body_poses_output_port(), hands.body_poses_input())  # pyright: ignore[reportAttributeAccessIssue]
         frame_camera(meshcat, task.X_WB0.translation(), 1.1, direction=(0.2, -1.0, 0.5))
-    builder.ExportOutput(sensor.wrench_measured_output(), "wrench_measured")
-    builder.ExportOutput(controller.V_WE_desired_output(), "V_WE_desired")
-    builder.ExportOutput(contact_pose.pose_output(), "X_WC")
+    builder.ExportOutput(sensor.wrench_measured_output(), "wrench_measured")  # pyright: ignore[reportAttributeAccessIssue]
+    builder.ExportOutput(controller.V_WE_desired_output(), "V_WE_desired")  # pyright: ignore[reportAttributeAccessIssue]
+    builder.ExportOutput(contact_pose.pose_output(), "X_WC")  # pyright: ignore[reportAttributeAccessIssue]
     builder.ExportOutput(plant.get_state_output_port(arm), "arm_state")
     builder.ExportOutput(plant.get_state_output_port(box), "box_state")
-    builder.ExportOutput(human.phase_output(), "human_phase")
+    builder.ExportOutput(human.phase_output(), "human_phase")  # pyright: ignore[reportAttributeAccessIssue]
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     return finish_station(builder, scene_graph, meshcat, "cooperative_station")

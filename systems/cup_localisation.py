@@ -117,7 +117,7 @@ class CupLocalisationSupervisor(ProbingSupervisor):
         self._rim_out = self.DeclareVectorOutputPort(
             "rim_estimate",
             3,
-            lambda ctx, o: o.SetFromVector([*self._fit(self.state(ctx))]),
+            lambda ctx, o: o.SetFromVector([*self._fit(self.state(ctx))]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._x)},
         )
 

@@ -51,7 +51,7 @@ OBSTACLES = {"pole": ("pole.urdf", "pole", 0.3), "cup": ("cup.urdf", "cup", cup.
 # joint axes. Welded so that H's x is the flange's z (the tool axis) and H's z the flange's x.
 R_FH = RotationMatrix(np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]))
 # The chain base frame B of the estimators sits at the wrist joint, axes as H.
-X_HB = RigidTransform([shadow_finger.FOREARM_LENGTH, 0.0, 0.0])
+X_HB = RigidTransform([shadow_finger.FOREARM_LENGTH, 0.0, 0.0])  # pyright: ignore[reportArgumentType, reportCallIssue]
 # An arm configuration near which the hand points along world +x, flexion plane horizontal; the
 # starting guess of every IK solve (found by solving IK from Sawyer's zero pose; deterministic).
 ARM_SEED_CONFIGURATION = np.array([0.0, -0.5, 0.0, 1.5, 0.0, 0.5, 0.0])
@@ -131,7 +131,7 @@ def hand_target_pose(scenario: FingerStationScenario, pole_in_B) -> RigidTransfo
     pole_in_B = as_vector(pole_in_B, "pole_in_B", 2)
     pole_xy = as_vector(scenario.pole_xy, "scenario.pole_xy", 2)
     p_WB = np.array([pole_xy[0] - pole_in_B[0], pole_xy[1] - pole_in_B[1], scenario.hand_plane_height])
-    return RigidTransform(p_WB) @ X_HB.inverse()
+    return RigidTransform(p_WB) @ X_HB.inverse()  # pyright: ignore[reportArgumentType, reportCallIssue]
 
 
 def SetFingerStationInitialState(
@@ -149,7 +149,7 @@ def SetFingerStationInitialState(
     plant = station.GetSubsystemByName("plant")
     plant_context = station.GetMutableSubsystemContext(plant, station_context)
     rest_posture = as_vector(rest_posture, "rest_posture", 4)
-    control_plant, frame_H = make_arm_control_plant(RigidTransform(R_FH, np.zeros(3)))
+    control_plant, frame_H = make_arm_control_plant(RigidTransform(R_FH, np.zeros(3)))  # pyright: ignore[reportArgumentType, reportCallIssue]
     q_arm = solve_tool_ik(control_plant, frame_H, hand_target_pose(scenario, pole_in_B), ARM_SEED_CONFIGURATION)
     arm, hand = plant.GetModelInstanceByName("arm"), plant.GetModelInstanceByName("hand")
     plant.SetPositions(plant_context, arm, q_arm)
@@ -169,7 +169,7 @@ def _obstacle_directives(scenario: FingerStationScenario) -> list[ModelDirective
     check_choice(scenario.obstacle, "scenario.obstacle", OBSTACLES)
     urdf, body, depth = OBSTACLES[scenario.obstacle]
     pole_xy = as_vector(scenario.pole_xy, "scenario.pole_xy", 2)
-    X_WO = Transform(RigidTransform([pole_xy[0], pole_xy[1], scenario.hand_plane_height - depth]))
+    X_WO = Transform(RigidTransform([pole_xy[0], pole_xy[1], scenario.hand_plane_height - depth]))  # pyright: ignore[reportArgumentType, reportCallIssue]
     return [
         ModelDirective(add_model=AddModel(name=scenario.obstacle, file=model_url(urdf))),
         ModelDirective(add_weld=AddWeld(parent="world", child=f"{scenario.obstacle}::{body}", X_PC=X_WO)),
@@ -234,6 +234,6 @@ def MakeFingerStation(scenario: FingerStationScenario | None = None, meshcat=Non
     if meshcat is not None:  # the camera on the obstacle, where the finger meets it, from above
         pole_xy = as_vector(scenario.pole_xy, "scenario.pole_xy", 2)
         frame_camera(meshcat, [pole_xy[0], pole_xy[1], scenario.hand_plane_height], 0.55, direction=(0.3, -0.2, 1.0))
-    diagram.scenario = scenario
-    diagram.chain_scenario = chain
+    diagram.scenario = scenario  # pyright: ignore[reportAttributeAccessIssue]
+    diagram.chain_scenario = chain  # pyright: ignore[reportAttributeAccessIssue]
     return diagram

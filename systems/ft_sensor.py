@@ -90,7 +90,7 @@ class ForceTorqueSensor(LeafSystem):
         self._alpha = low_pass_gain(config.cutoff_frequency, rate)
         self._reactions = self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
         # Discrete state: [filtered wrench (6), sample counter, seed].
-        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(6), [0.0, float(seed)]]))
+        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(6), [0.0, float(seed)]]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / rate, 0.0, self._sample)
         self._out = self.DeclareVectorOutputPort(
             "wrench_measured", 6, self._copy_out, prerequisites_of_calc={self.discrete_state_ticket(self._x)}

@@ -69,7 +69,7 @@ class ToolPoseFromPositions(LeafSystem):
         return self._out
 
     def _calc(self, context, output):
-        self._plant.SetPositions(self._plant_context, finite_port_value(self._in.Eval(context), "arm_positions"))
+        self._plant.SetPositions(self._plant_context, finite_port_value(self._in.Eval(context), "arm_positions"))  # pyright: ignore[reportArgumentType]
         output.set_value(self._frame.CalcPoseInWorld(self._plant_context))
 
 
@@ -145,8 +145,8 @@ def MakeFingerHardwareStation(scenario, meshcat=None, lcm=None):
     chain.lcm = scenario.lcm
     diagram = MakeChainHardwareStation(chain, meshcat, lcm)
     diagram.set_name("finger_station")
-    diagram.scenario = scenario
-    diagram.chain_scenario = chain
+    diagram.scenario = scenario  # pyright: ignore[reportAttributeAccessIssue]
+    diagram.chain_scenario = chain  # pyright: ignore[reportAttributeAccessIssue]
     return diagram
 
 
@@ -207,8 +207,8 @@ def MakeChainHardwareStation(scenario, meshcat=None, lcm=None):
         hand_pose = builder.AddNamedSystem(
             "hand_pose", ToolPoseFromPositions(control_plant, frame_H, "hand_pose_measured")
         )
-        builder.Connect(arm.positions_output(), hand_pose.arm_positions_input())
-        builder.ExportOutput(hand_pose.pose_output(), "hand_pose_measured")
+        builder.Connect(arm.positions_output(), hand_pose.arm_positions_input())  # pyright: ignore[reportAttributeAccessIssue]
+        builder.ExportOutput(hand_pose.pose_output(), "hand_pose_measured")  # pyright: ignore[reportAttributeAccessIssue]
         builder.ExportOutput(arm.state_output(), "arm_state_measured")
         enabled = arm_command.commands_enabled_output()
     else:
@@ -235,16 +235,16 @@ def MakeChainHardwareStation(scenario, meshcat=None, lcm=None):
                 1 if arm is None else 2,
             ),
         )
-        builder.ExportInput(posture.command_input(), "finger_posture_commanded")
-        builder.Connect(chain.fresh_output(), posture.fresh_inputs()[0])
+        builder.ExportInput(posture.command_input(), "finger_posture_commanded")  # pyright: ignore[reportAttributeAccessIssue]
+        builder.Connect(chain.fresh_output(), posture.fresh_inputs()[0])  # pyright: ignore[reportAttributeAccessIssue]
         if arm is not None:
-            builder.Connect(arm.fresh_output(), posture.fresh_inputs()[1])
-        enabled = posture.commands_enabled_output() if enabled is None else enabled
+            builder.Connect(arm.fresh_output(), posture.fresh_inputs()[1])  # pyright: ignore[reportAttributeAccessIssue]
+        enabled = posture.commands_enabled_output() if enabled is None else enabled  # pyright: ignore[reportAttributeAccessIssue]
     if enabled is not None:
         builder.ExportOutput(enabled, "commands_enabled")
     diagram = builder.Build()
     diagram.set_name("compliant_chain_station")
-    diagram.scenario = scenario
+    diagram.scenario = scenario  # pyright: ignore[reportAttributeAccessIssue]
     return diagram
 
 
@@ -297,33 +297,33 @@ def MakeCooperativeHardwareStation(scenario, meshcat=None, lcm=None):
             config.force_torque_channel,
         ),
     )
-    builder.Connect(subscriber.get_output_port(), ft.message_input())
-    builder.Connect(ft.fresh_output(), arm_command.fresh_inputs()[1])
+    builder.Connect(subscriber.get_output_port(), ft.message_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.Connect(ft.fresh_output(), arm_command.fresh_inputs()[1])  # pyright: ignore[reportAttributeAccessIssue]
 
     contact_pose = builder.AddNamedSystem("contact_frame_pose", ToolPoseFromPositions(control_plant, frame_C, "X_WC"))
-    builder.Connect(arm.positions_output(), contact_pose.arm_positions_input())
+    builder.Connect(arm.positions_output(), contact_pose.arm_positions_input())  # pyright: ignore[reportAttributeAccessIssue]
     controller_cls = SinglePointController if scenario.method == "sp" else ExtendedPatchController
     controller = builder.AddNamedSystem("wrench_controller", controller_cls(scenario.controller))
-    builder.Connect(ft.wrench_measured_output(), controller.wrench_measured_input())
-    builder.Connect(contact_pose.pose_output(), controller.X_WC_input())
-    builder.Connect(controller.V_WE_desired_output(), ik.V_WE_desired_input())
+    builder.Connect(ft.wrench_measured_output(), controller.wrench_measured_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.Connect(contact_pose.pose_output(), controller.X_WC_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.Connect(controller.V_WE_desired_output(), ik.V_WE_desired_input())  # pyright: ignore[reportAttributeAccessIssue]
     add_signal_publisher(
         builder,
         lcm,
         config.velocity_command_channel,
-        controller.V_WE_desired_output(),
+        controller.V_WE_desired_output(),  # pyright: ignore[reportAttributeAccessIssue]
         V_FIELDS,
         config.rate,
         "V_WE_desired_log",
     )
-    builder.ExportOutput(ft.wrench_measured_output(), "wrench_measured")
-    builder.ExportOutput(controller.V_WE_desired_output(), "V_WE_desired")
-    builder.ExportOutput(contact_pose.pose_output(), "X_WC")
+    builder.ExportOutput(ft.wrench_measured_output(), "wrench_measured")  # pyright: ignore[reportAttributeAccessIssue]
+    builder.ExportOutput(controller.V_WE_desired_output(), "V_WE_desired")  # pyright: ignore[reportAttributeAccessIssue]
+    builder.ExportOutput(contact_pose.pose_output(), "X_WC")  # pyright: ignore[reportAttributeAccessIssue]
     builder.ExportOutput(arm.state_output(), "arm_state")
     builder.ExportOutput(arm_command.commands_enabled_output(), "commands_enabled")
     diagram = builder.Build()
     diagram.set_name("cooperative_station")
-    diagram.scenario = scenario
+    diagram.scenario = scenario  # pyright: ignore[reportAttributeAccessIssue]
     return diagram
 
 

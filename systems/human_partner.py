@@ -235,7 +235,7 @@ class CarryTask:
     def reference(self, s: float) -> RigidTransform:
         """The planned box pose at path fraction s in [0, 1]."""
         R = RotationMatrix.MakeZRotation(s * self.yaw) @ self.X_WB0.rotation()
-        return RigidTransform(R, self.X_WB0.translation() + s * self.translation)
+        return RigidTransform(R, self.X_WB0.translation() + s * self.translation)  # pyright: ignore[reportArgumentType, reportCallIssue]
 
     def goal(self) -> RigidTransform:
         return self.reference(1.0)
@@ -339,7 +339,7 @@ class HumanPartner(LeafSystem):
         self._seen = slice(self._correction.stop, self._correction.stop + 6 * (n_seen + 1))
         self._counter = self._seen.stop
         self._box_port = self.DeclareVectorInputPort("box_state", 13)
-        self._x = self.DeclareDiscreteState(np.zeros(self._counter + 1))
+        self._x = self.DeclareDiscreteState(np.zeros(self._counter + 1))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._advance)
         self._force_out = self.DeclareAbstractOutputPort(
             "applied_spatial_force",
@@ -426,14 +426,14 @@ class HumanPartner(LeafSystem):
         t = context.get_time()
         box = self._box_port.Eval(context)
         X_ref, _ = self._reference(x[0], x[1])
-        lag = float(np.linalg.norm(X_ref.translation() - box[4:7]))
+        lag = float(np.linalg.norm(X_ref.translation() - box[4:7]))  # pyright: ignore[reportIndexIssue]
         sub = self._subject
         rate = 0.0
         if t >= self._start and x[0] < 1.0:
             rate = phase_rate(x[self._lags][-1], sub.duration, sub.comfort_lag, sub.stop_lag)
         # What the person sees now: the box's pose error from the plan [e_R; e_p] (world).
-        R_WB = _rotation_from_quaternion(box[:4])
-        seen = np.concatenate([rotation_vector(X_ref.rotation().matrix() @ R_WB.T), X_ref.translation() - box[4:7]])
+        R_WB = _rotation_from_quaternion(box[:4])  # pyright: ignore[reportIndexIssue]
+        seen = np.concatenate([rotation_vector(X_ref.rotation().matrix() @ R_WB.T), X_ref.translation() - box[4:7]])  # pyright: ignore[reportIndexIssue]
         # The correction integrates the error seen a visual delay ago (the oldest sample).
         x[self._seen] = np.concatenate([seen, x[self._seen][:-6]])
         x[self._correction] += self._visual_gain * self._period * x[self._seen][-6:]
@@ -446,13 +446,13 @@ class HumanPartner(LeafSystem):
     def _calc_force(self, context, output):
         x = context.get_discrete_state(self._x).get_value()
         box = self._box_port.Eval(context)
-        if not np.isfinite(box).all():
+        if not np.isfinite(box).all():  # pyright: ignore[reportArgumentType, reportCallIssue]
             raise ValueError(f"box_state: expected finite values, got {box!r}")
         wrench = self.grasp_wrench(context.get_time(), box, x)
         applied = ExternallyAppliedSpatialForce()
         applied.body_index = self._body_index
-        applied.p_BoBq_B = np.zeros(3)
-        applied.F_Bq_W = SpatialForce(wrench[:3], wrench[3:])
+        applied.p_BoBq_B = np.zeros(3)  # pyright: ignore[reportAttributeAccessIssue]
+        applied.F_Bq_W = SpatialForce(wrench[:3], wrench[3:])  # pyright: ignore[reportArgumentType]
         output.set_value([applied])
 
     def _calc_phase(self, context, output):

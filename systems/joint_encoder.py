@@ -69,7 +69,7 @@ class JointEncoder(LeafSystem):
         n = len(self._indices)
         self._state_port = self.DeclareVectorInputPort("state", num_positions + num_velocities)
         # Discrete state: [measured positions (n), sample counter, seed].
-        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(n), [0.0, float(seed)]]))
+        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(n), [0.0, float(seed)]]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._sample)
         self.DeclareInitializationDiscreteUpdateEvent(self._initial_sample)
         self._out = self.DeclareVectorOutputPort(

@@ -132,7 +132,7 @@ class _FreshnessReceiver(LeafSystem):
         self._message = self.DeclareAbstractInputPort(f"{channel or 'lcm'}_message", AbstractValue.Make(message_type()))
         # [value (size), previous value (size), stamp, previous stamp, arrival time, received]
         x0 = np.concatenate([initial, initial, [-1.0, -1.0, -np.inf, 0.0]])
-        self._x = self.DeclareDiscreteState(x0)
+        self._x = self.DeclareDiscreteState(x0)  # pyright: ignore[reportArgumentType, reportCallIssue]
         # From one period on, as every event here (see the module doc).
         period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
         self.DeclarePeriodicDiscreteUpdateEvent(period, period, self._update)
@@ -214,7 +214,10 @@ class RobotStateReceiver(_FreshnessReceiver):
         super().__init__(n, as_vector(initial, "initial", n), rate, stale_timeout, channel, lcmt_robot_state)
         state_ticket = {self.discrete_state_ticket(self._x)}
         self._positions = self.DeclareVectorOutputPort(
-            "positions", n, lambda c, o: o.SetFromVector(self._state(c)[:n]), prerequisites_of_calc=state_ticket
+            "positions",
+            n,
+            lambda c, o: o.SetFromVector(self._state(c)[:n]),  # pyright: ignore[reportArgumentType]
+            prerequisites_of_calc=state_ticket,
         )
         self._state_out = self.DeclareVectorOutputPort(
             "state", 2 * n, self._calc_state, prerequisites_of_calc=state_ticket
@@ -279,7 +282,7 @@ class ForceTorqueReceiver(_FreshnessReceiver):
         self._wrench = self.DeclareVectorOutputPort(
             "wrench_measured",
             6,
-            lambda c, o: o.SetFromVector(self._state(c)[:6]),
+            lambda c, o: o.SetFromVector(self._state(c)[:6]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._x)},
         )
 
@@ -345,13 +348,13 @@ class SafeCommandPublisher(LeafSystem):
         self._fresh = [self.DeclareVectorInputPort(f"fresh_{i}", 1) for i in range(num_fresh)]
         period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
         # [enabled at the last check (1/0)], kept to say once when commands stop and resume.
-        self._enabled = self.DeclareDiscreteState(np.zeros(1))
+        self._enabled = self.DeclareDiscreteState(np.zeros(1))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, period, self._update)
         self.DeclarePeriodicPublishEvent(period, period, self._publish)
         self._out = self.DeclareVectorOutputPort(
             "commands_enabled",
             1,
-            lambda c, o: o.SetFromVector([0.0 if self._blocked(c) else 1.0]),
+            lambda c, o: o.SetFromVector([0.0 if self._blocked(c) else 1.0]),  # pyright: ignore[reportArgumentType]
         )
 
     def command_input(self):
@@ -369,13 +372,13 @@ class SafeCommandPublisher(LeafSystem):
     def _blocked(self, context) -> str | None:
         """Why no command may leave now, or None."""
         for i, port in enumerate(self._fresh):
-            if port.Eval(context)[0] < 0.5:
+            if port.Eval(context)[0] < 0.5:  # pyright: ignore[reportIndexIssue]
                 return f"measurement {i} is stale (no new message within the timeout)"
         command = self._command.Eval(context)
-        if not np.isfinite(command).all():
+        if not np.isfinite(command).all():  # pyright: ignore[reportArgumentType, reportCallIssue]
             return "the command is not finite"
-        if self._measured is not None:
-            deviation = float(np.max(np.abs(command - self._measured.Eval(context))))
+        if self._measured is not None and self._max_deviation is not None:
+            deviation = float(np.max(np.abs(command - self._measured.Eval(context))))  # pyright: ignore[reportOperatorIssue]
             if deviation > self._max_deviation:
                 return f"the command is {deviation:.3g} rad from the measured position (limit {self._max_deviation})"
         return None
@@ -392,7 +395,7 @@ class SafeCommandPublisher(LeafSystem):
     def _publish(self, context):
         if self._blocked(context) is not None:
             return
-        command = np.clip(self._command.Eval(context), self._lower, self._upper)
+        command = np.clip(self._command.Eval(context), self._lower, self._upper)  # pyright: ignore[reportArgumentType, reportCallIssue]
         utime = int(round(context.get_time() * 1e6))
         if self._kind == "robot_state":
             message = robot_state_message(self._names, command, utime)
@@ -421,7 +424,7 @@ class VectorToSignal(LeafSystem):
         self._out = self.DeclareAbstractOutputPort(
             "lcmt_drake_signal",
             lambda: AbstractValue.Make(lcmt_drake_signal()),
-            lambda c, o: o.set_value(signal_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))),
+            lambda c, o: o.set_value(signal_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))),  # pyright: ignore[reportArgumentType, reportAttributeAccessIssue]
         )
 
     def values_input(self):
@@ -451,8 +454,8 @@ class RobotStateSender(LeafSystem):
         self._out = self.DeclareAbstractOutputPort(
             "lcmt_robot_state",
             lambda: AbstractValue.Make(lcmt_robot_state()),
-            lambda c, o: o.set_value(
-                robot_state_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))
+            lambda c, o: o.set_value(  # pyright: ignore[reportAttributeAccessIssue]
+                robot_state_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))  # pyright: ignore[reportArgumentType, reportAttributeAccessIssue]
             ),
         )
 

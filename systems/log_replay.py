@@ -86,7 +86,7 @@ class PlanarPoseToTransform(LeafSystem):
         x, y, theta = finite_port_value(self._in.Eval(context), "planar_pose")
         c, s = exact_cos_sin(theta)
         R = RotationMatrix(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
-        output.set_value(RigidTransform(R, [x, y, 0.0]))
+        output.set_value(RigidTransform(R, [x, y, 0.0]))  # pyright: ignore[reportArgumentType, reportCallIssue]
 
 
 class ContactEstimateToVector(LeafSystem):
@@ -110,7 +110,7 @@ class ContactEstimateToVector(LeafSystem):
         self._out = self.DeclareVectorOutputPort(
             "contact_estimate_vector",
             ContactEstimate.VECTOR_SIZE,
-            lambda context, output: output.SetFromVector(self._in.Eval(context).to_vector()),
+            lambda context, output: output.SetFromVector(self._in.Eval(context).to_vector()),  # pyright: ignore[reportAttributeAccessIssue]
         )
 
     def contact_estimate_input(self):
@@ -174,11 +174,11 @@ def MakeLogReplay(log: JointLog, estimator, rate: float):
             )
         poses = builder.AddNamedSystem("hand_pose_log", TrajectorySource(_hold(log.pose, period, first)))
         to_transform = builder.AddNamedSystem("hand_pose", PlanarPoseToTransform())
-        builder.Connect(poses.get_output_port(), to_transform.planar_pose_input())
-        builder.Connect(to_transform.hand_pose_measured_output(), estimator.GetInputPort("hand_pose_measured"))
+        builder.Connect(poses.get_output_port(), to_transform.planar_pose_input())  # pyright: ignore[reportAttributeAccessIssue]
+        builder.Connect(to_transform.hand_pose_measured_output(), estimator.GetInputPort("hand_pose_measured"))  # pyright: ignore[reportAttributeAccessIssue]
     to_vector = builder.AddNamedSystem("estimate_vector", ContactEstimateToVector())
-    builder.Connect(estimator.GetOutputPort("contact_estimate"), to_vector.contact_estimate_input())
-    logger = LogVectorOutput(to_vector.contact_estimate_vector_output(), builder, period)
+    builder.Connect(estimator.GetOutputPort("contact_estimate"), to_vector.contact_estimate_input())  # pyright: ignore[reportAttributeAccessIssue]
+    logger = LogVectorOutput(to_vector.contact_estimate_vector_output(), builder, period)  # pyright: ignore[reportAttributeAccessIssue]
     diagram = builder.Build()
     diagram.set_name("log_replay")
     return diagram, logger

@@ -28,7 +28,7 @@ def frame_camera(meshcat: Meshcat, target_W, distance: float, direction=(0.0, -0
     target = np.asarray(target_W, dtype=float)
     d = np.asarray(direction, dtype=float)
     as_scalar(distance, "distance", low=0.0, low_inclusive=False)
-    meshcat.SetCameraPose(target + distance * d / np.linalg.norm(d), target)
+    meshcat.SetCameraPose(target + distance * d / np.linalg.norm(d), target)  # pyright: ignore[reportArgumentType]
 
 
 class PersonHandsVisual(LeafSystem):
@@ -60,10 +60,10 @@ class PersonHandsVisual(LeafSystem):
         # Each hand's shapes in the hand frame G (at the grasp point, axes as B's): the palm flat
         # on the face (its length along y_B, up), the forearm from its heel straight away along -z_B.
         self._parts = {
-            "palm": (Box(PALM[0], PALM[2], PALM[1]), RigidTransform([0.0, 0.0, -PALM[1] / 2])),
+            "palm": (Box(PALM[0], PALM[2], PALM[1]), RigidTransform([0.0, 0.0, -PALM[1] / 2])),  # pyright: ignore[reportArgumentType, reportCallIssue]
             "forearm": (
                 Cylinder(FOREARM_RADIUS, FOREARM_LENGTH),
-                RigidTransform([0.0, -PALM[2] / 4, -PALM[1] - FOREARM_LENGTH / 2]),
+                RigidTransform([0.0, -PALM[2] / 4, -PALM[1] - FOREARM_LENGTH / 2]),  # pyright: ignore[reportArgumentType, reportCallIssue]
             ),
         }
         for i in range(2):
@@ -74,7 +74,7 @@ class PersonHandsVisual(LeafSystem):
         return self._poses
 
     def _draw(self, context):
-        X_WB = self._poses.Eval(context)[self._box]
+        X_WB = self._poses.Eval(context)[self._box]  # pyright: ignore[reportIndexIssue]
         t = context.get_time()
         for i, p_B in enumerate(self._hands):
             X_WG = X_WB @ RigidTransform(p_B)

@@ -82,7 +82,7 @@ class ModeClassifierSystem(LeafSystem):
         self.DeclareAbstractOutputPort(
             "manipulation_mode",
             lambda: AbstractValue.Make(UNKNOWN),
-            lambda c, o: o.set_value(c.get_abstract_state(self._mode).get_value()),
+            lambda c, o: o.set_value(c.get_abstract_state(self._mode).get_value()),  # pyright: ignore[reportAttributeAccessIssue]
             prerequisites_of_calc={self.abstract_state_ticket(self._mode)},
         )
 

@@ -85,19 +85,25 @@ class MechanicsFeatureSystem(LeafSystem):
         self.DeclareVectorOutputPort(
             "mode_features",
             len(FEATURE_NAMES),
-            lambda c, o: o.SetFromVector(self._get(c)[0]),
+            lambda c, o: o.SetFromVector(self._get(c)[0]),  # pyright: ignore[reportIndexIssue]
             prerequisites_of_calc=ticket,
         )
         self.DeclareVectorOutputPort(
-            "baseline_features", 4, lambda c, o: o.SetFromVector(self._get(c)[1]), prerequisites_of_calc=ticket
+            "baseline_features",
+            4,
+            lambda c, o: o.SetFromVector(self._get(c)[1]),  # pyright: ignore[reportIndexIssue]
+            prerequisites_of_calc=ticket,
         )
         self.DeclareVectorOutputPort(
-            "features_valid", 1, lambda c, o: o.SetAtIndex(0, self._get(c)[2]), prerequisites_of_calc=ticket
+            "features_valid",
+            1,
+            lambda c, o: o.SetAtIndex(0, self._get(c)[2]),  # pyright: ignore[reportIndexIssue]
+            prerequisites_of_calc=ticket,
         )
 
     def _calc_cache(self, context, value) -> None:
         v = finite_port_value(self._v_port.Eval(context), "velocity_reference", self)
-        result = observation_features(self._obs_port.Eval(context), self._fingers, v, self._params)
+        result = observation_features(self._obs_port.Eval(context), self._fingers, v, self._params)  # pyright: ignore[reportArgumentType]
         if result is None:
             value.set_value((np.zeros(len(FEATURE_NAMES)), np.zeros(4), 0.0))
         else:

@@ -156,7 +156,8 @@ class GroundTruthReader:
         station, plant, th = self._station, self._plant, self._thresholds
         plant_context = station.GetSubsystemContext(plant, context)
         touching = {side: False for side in SIDES}
-        pads, forces, palm = {side: None for side in SIDES}, {side: -1.0 for side in SIDES}, False
+        pads: dict[str, PadContact | None] = {side: None for side in SIDES}
+        forces, palm = {side: -1.0 for side in SIDES}, False
         contacts = station.GetOutputPort("contact_results").Eval(context)
         for k in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(k)
@@ -315,7 +316,7 @@ def ground_truth_features(
         else:
             point, normal = contact.point, contact.normal_into_object
         joint = frame.frames[f"{side}_distal"][0]
-        d = np.linalg.norm(point - joint) / finger.proximal_length
+        d = float(np.linalg.norm(point - joint)) / finger.proximal_length
         w = yoshikawa(finger_jacobian(q[0], q[1], 1.0, d))  # eqs. (2)-(3)
         j.append(w)
         j_pen.append(joint_limit_penalty(q, finger.lower, finger.upper, params.penalty_k) * w)  # eqs. (4)-(5)

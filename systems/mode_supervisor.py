@@ -71,24 +71,24 @@ class DropAvoidanceSupervisor(LeafSystem):
         self._v_port = self.DeclareVectorInputPort("velocity_reference", 2)
         self._mode_port = self.DeclareAbstractInputPort("manipulation_mode", AbstractValue.Make(UNKNOWN))
         # [v_x, v_y, reverse-until time, intervention count, input fault]
-        self._state = self.DeclareDiscreteState(BasicVector([0.0, 0.0, -1.0, 0.0, 0.0]))
+        self._state = self.DeclareDiscreteState(BasicVector([0.0, 0.0, -1.0, 0.0, 0.0]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareVectorOutputPort(
             "velocity_reference_supervised",
             2,
-            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[:2]),
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[:2]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._state)},
         )
         self.DeclareVectorOutputPort(
             "interventions",
             1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[3]),
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[3]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._state)},
         )
         self.DeclareVectorOutputPort(
             "input_fault",
             1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[4]),
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[4]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._state)},
         )
 
@@ -96,7 +96,7 @@ class DropAvoidanceSupervisor(LeafSystem):
         x = context.get_discrete_state(self._state).value().copy()
         t = context.get_time()
         v = np.asarray(self._v_port.Eval(context), dtype=float)
-        p_drop = float(self._mode_port.Eval(context).probability("drop"))
+        p_drop = float(self._mode_port.Eval(context).probability("drop"))  # pyright: ignore[reportAttributeAccessIssue]
         if not (np.isfinite(v).all() and math.isfinite(p_drop) and 0.0 <= p_drop <= 1.0):
             x[:2], x[4] = 0.0, 1.0  # hold the object: no PMP at all
             discrete_state.set_value(self._state, x)

@@ -54,7 +54,7 @@ class BodyPoseOutput(LeafSystem):
         return self._out
 
     def _calc(self, context, output):
-        X_WB = self._poses.Eval(context)[self._index]
+        X_WB = self._poses.Eval(context)[self._index]  # pyright: ignore[reportIndexIssue]
         output.set_value(X_WB if self._X_BF is None else X_WB @ self._X_BF)
 
 
@@ -120,8 +120,8 @@ class ContactGroundTruth(LeafSystem):
     def _calc(self, context, output):
         results = self._results.Eval(context)
         points = []
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
+        for i in range(results.num_point_pair_contacts()):  # pyright: ignore[reportAttributeAccessIssue]
+            info = results.point_pair_contact_info(i)  # pyright: ignore[reportAttributeAccessIssue]
             a, b = int(info.bodyA_index()), int(info.bodyB_index())
             force_on_B = np.asarray(info.contact_force())
             if b in self._names:

@@ -121,7 +121,7 @@ class ProbingConfig(CollisionProtocol):
         return self
 
 
-def is_finite_report(report: ContactReport) -> bool:
+def is_finite_report(report: ContactReport) -> bool:  # pyright: ignore[reportInvalidTypeForm]
     """Whether a ContactReport holds numbers where it must: only its point, x and y, may be NaN
     (a side-only or indeterminate report), and nothing may be infinite."""
     determinate, side, x, y, offset, link = report[:].tolist()
@@ -140,7 +140,7 @@ def state_view(name: str, fields, blocks: dict[str, int]) -> type:
         start += size
     attributes = {"blocks": slices}
     for block, sl in slices.items():
-        attributes[block] = property(
+        attributes[block] = property(  # pyright: ignore[reportArgumentType]
             lambda self, sl=sl: self._value[sl], lambda self, value, sl=sl: self._value.__setitem__(sl, value)
         )
     return type(name, (namedview(name, names),), attributes)
@@ -174,7 +174,7 @@ class Measurement(NamedTuple):
     q: np.ndarray
     pose: np.ndarray
     X_WH: RigidTransform
-    report: ContactReport
+    report: ContactReport  # pyright: ignore[reportInvalidTypeForm]
 
 
 class ProbingSupervisor(LeafSystem):
@@ -232,7 +232,7 @@ class ProbingSupervisor(LeafSystem):
         self._q_port = self.DeclareVectorInputPort("joint_positions_measured", 4)
         self._pose_port = self.DeclareAbstractInputPort("hand_pose_measured", AbstractValue.Make(RigidTransform()))
         self._report_port = self.DeclareVectorInputPort("contact_report", len(ContactReport.get_fields()))
-        self._x = self.DeclareDiscreteState(np.asarray(start[:]))
+        self._x = self.DeclareDiscreteState(np.asarray(start[:]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         blocks = self.State.blocks
         fields = {name: i for i, name in enumerate(self.State.get_fields())}
@@ -250,7 +250,7 @@ class ProbingSupervisor(LeafSystem):
         return self.DeclareVectorOutputPort(
             name,
             sl.stop - sl.start,
-            lambda context, output: output.SetFromVector(context.get_discrete_state(self._x).get_value()[sl]),
+            lambda context, output: output.SetFromVector(context.get_discrete_state(self._x).get_value()[sl]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._x)},
         )
 
@@ -346,8 +346,8 @@ class ProbingSupervisor(LeafSystem):
         report = ContactReport(np.array(self._report_port.Eval(context), dtype=float))
         x = context.get_discrete_state(self._x).CopyToVector()
         s = self.State(x)
-        if np.isfinite(q).all() and np.isfinite(X_WH.GetAsMatrix34()).all() and is_finite_report(report):
-            V = self._step(s, Measurement(q, planar_pose(X_WH, X_HB), X_WH, report), context.get_time())
+        if np.isfinite(q).all() and np.isfinite(X_WH.GetAsMatrix34()).all() and is_finite_report(report):  # pyright: ignore[reportAttributeAccessIssue]
+            V = self._step(s, Measurement(q, planar_pose(X_WH, X_HB), X_WH, report), context.get_time())  # pyright: ignore[reportArgumentType]
             s.V = 0.0 if V is None else V
             s.input_fault = 0.0
         else:
@@ -425,7 +425,7 @@ class ProbingSupervisor(LeafSystem):
         return velocity_toward_unchecked(
             m.pose,
             (target_xy[0], target_xy[1], heading),
-            m.X_WH.rotation().matrix() @ X_HB.translation(),  # p_HB_W: B's offset from H, in the world
+            m.X_WH.rotation().matrix() @ X_HB.translation(),  # p_HB_W: B's offset from H, in the world  # pyright: ignore[reportOperatorIssue]
             speed,
             self.config.position_gain,
             MAX_ANGULAR_SPEED,
@@ -456,11 +456,11 @@ def build_probing_demo(
         builder, station, estimator_kind, knowledge, supervisor.config.rate, side_only
     )
     builder.AddNamedSystem("supervisor", supervisor)
-    drift = builder.AddNamedSystem("posture_drift", ConstantVectorSource(np.zeros(4)))
+    drift = builder.AddNamedSystem("posture_drift", ConstantVectorSource(np.zeros(4)))  # pyright: ignore[reportArgumentType]
     posture = builder.AddNamedSystem("posture_with_drift", Adder(2, 4))
     builder.Connect(station.GetOutputPort("joint_positions_measured"), supervisor.joint_positions_measured_input())
     builder.Connect(station.GetOutputPort("hand_pose_measured"), supervisor.hand_pose_measured_input())
-    builder.Connect(adapter.contact_report_output(), supervisor.contact_report_input())
+    builder.Connect(adapter.contact_report_output(), supervisor.contact_report_input())  # pyright: ignore[reportAttributeAccessIssue]
     builder.Connect(supervisor.V_WE_desired_output(), station.GetInputPort("V_WE_desired"))
     builder.Connect(supervisor.finger_posture_commanded_output(), posture.get_input_port(0))
     builder.Connect(drift.get_output_port(), posture.get_input_port(1))
@@ -473,8 +473,8 @@ def build_probing_demo(
     builder.ExportOutput(supervisor.state_output(), "supervisor_state")
     diagram = builder.Build()
     diagram.set_name(name)
-    diagram.station, diagram.supervisor, diagram.adapter = station, supervisor, adapter
-    diagram.estimators, diagram.scenario = estimators, scenario
+    diagram.station, diagram.supervisor, diagram.adapter = station, supervisor, adapter  # pyright: ignore[reportAttributeAccessIssue]
+    diagram.estimators, diagram.scenario = estimators, scenario  # pyright: ignore[reportAttributeAccessIssue]
     return diagram
 
 

@@ -170,13 +170,13 @@ class T42CameraSensor(LeafSystem):
         self._object_outline = np.asarray(object_outline, dtype=float)
         self._pad_outlines = {side: np.asarray(pad_outlines[side], dtype=float) for side in ("left", "right")}
         self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
-        self._stream = self.DeclareNumericParameter(BasicVector([0.0, 0.0]))
+        self._stream = self.DeclareNumericParameter(BasicVector([0.0, 0.0]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._frame = self.DeclareAbstractState(AbstractValue.Make(self._empty()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(1.0 / self._config.rate, 0.0, self._update)
         self.DeclareAbstractOutputPort(
             "camera_observation",
             lambda: AbstractValue.Make(self._empty()),
-            lambda ctx, out: out.set_value(ctx.get_abstract_state(self._frame).get_value()),
+            lambda ctx, out: out.set_value(ctx.get_abstract_state(self._frame).get_value()),  # pyright: ignore[reportAttributeAccessIssue]
             prerequisites_of_calc={self.abstract_state_ticket(self._frame)},
         )
 
@@ -228,7 +228,7 @@ class T42CameraSensor(LeafSystem):
 
     def _update(self, context, state) -> None:
         body_poses = self._poses_port.Eval(context)
-        frames = {name: planar_frame(body_poses[index]) for name, index in self._bodies.items()}
+        frames = {name: planar_frame(body_poses[index]) for name, index in self._bodies.items()}  # pyright: ignore[reportIndexIssue]
         seed, episode = context.get_numeric_parameter(self._stream).get_value()
         observation = self.render(frames, context.get_time(), int(seed), int(episode))
         state.get_mutable_abstract_state(int(self._frame)).set_value(observation)

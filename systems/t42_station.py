@@ -110,10 +110,10 @@ def add_t42_plant(builder: DiagramBuilder, scenario: T42StationScenario):
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
     parser = Parser(plant)
     ConfigureParser(parser)
-    palm = parser.AddModels(url=model_url("t42_palm.urdf"))[0]
+    palm = parser.AddModels(url=model_url("t42_palm.urdf"))[0]  # pyright: ignore[reportCallIssue]
     for side, finger in zip(SIDES, VARIANT_FINGERS[scenario.variant]):
         parser.SetAutoRenaming(True)
-        instance = parser.AddModels(url=model_url(f"t42_finger_{finger}.urdf"))[0]
+        instance = parser.AddModels(url=model_url(f"t42_finger_{finger}.urdf"))[0]  # pyright: ignore[reportCallIssue]
         plant.RenameModelInstance(instance, f"{side}_finger")
         plant.WeldFrames(
             plant.GetFrameByName(f"{side}_base", palm), plant.GetFrameByName("base", instance), RigidTransform()
@@ -122,7 +122,7 @@ def add_t42_plant(builder: DiagramBuilder, scenario: T42StationScenario):
             ("proximal_joint", "distal_joint"), scenario.tendon.spring_stiffness, scenario.tendon.spring_rest_angles
         ):
             plant.AddForceElement(RevoluteSpring(plant.GetJointByName(joint_name, instance), rest, k))
-    obj = parser.AddModels(url=model_url(f"t42_object_{scenario.object}.urdf"))[0]
+    obj = parser.AddModels(url=model_url(f"t42_object_{scenario.object}.urdf"))[0]  # pyright: ignore[reportCallIssue]
     plant.RenameModelInstance(obj, "object")
     plant.mutable_gravity_field().set_gravity_vector([0.0, -9.81, 0.0])
     plant.Finalize()
@@ -256,12 +256,12 @@ def settle_grasp(scenario: T42StationScenario, closing_speed: float = 1.0) -> Gr
     plant = station.GetSubsystemByName("plant")
     context = station.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
-    joint = plant.GetJointByName("object_planar")
+    joint = plant.GetJointByName("object_planar")  # pyright: ignore[reportAttributeAccessIssue]
     joint.set_translation(plant_context, [0.0, start_height(station, scenario)])
     joint.Lock(plant_context)
     drives = [station.GetSubsystemByName(f"{side}_tendon") for side in SIDES]
     distal = {
-        plant.GetBodyByName("distal", plant.GetModelInstanceByName(f"{s}_finger")).index(): i
+        plant.GetBodyByName("distal", plant.GetModelInstanceByName(f"{s}_finger")).index(): i  # pyright: ignore[reportAttributeAccessIssue]
         for i, s in enumerate(SIDES)
     }
     command = np.full(2, float(closing_speed))
@@ -280,19 +280,19 @@ def settle_grasp(scenario: T42StationScenario, closing_speed: float = 1.0) -> Gr
             if i is not None and command[i] > 0.0:
                 command[i] = 0.0
                 drive_context = drives[i].GetMyMutableContextFromRoot(context)
-                phi = drives[i].GetOutputPort("motor_angle").Eval(drive_context)[0]
-                drives[i].set_motor_angle(drive_context, phi + extra)
+                phi = drives[i].GetOutputPort("motor_angle").Eval(drive_context)[0]  # pyright: ignore[reportIndexIssue]
+                drives[i].set_motor_angle(drive_context, phi + extra)  # pyright: ignore[reportAttributeAccessIssue]
         command_port.FixValue(context, command)
     joint.Unlock(plant_context)
     simulator.AdvanceTo(t + 0.5)
-    angles = station.GetOutputPort("motor_angles").Eval(context).copy()
+    angles = station.GetOutputPort("motor_angles").Eval(context).copy()  # pyright: ignore[reportAttributeAccessIssue]
     points = np.full((2, 2), np.nan)
     for body, point in _contacts_by_body(station, context).items():
         if body in distal:
             points[distal[body]] = point[:2]
     if np.isnan(points).any():
         raise RuntimeError(f"settle_grasp: the {scenario.object} is not held by both distal pads")
-    return GraspState(positions=plant.GetPositions(plant_context).copy(), motor_angles=angles, contact_points=points)
+    return GraspState(positions=plant.GetPositions(plant_context).copy(), motor_angles=angles, contact_points=points)  # pyright: ignore[reportAttributeAccessIssue]
 
 
 def pmp_motor_map(station, grasp: GraspState) -> np.ndarray:

@@ -150,25 +150,26 @@ class TendonTransmission(Diagram):
         rm, kt = p.spool_radius, p.tendon_stiffness
         stall = p.stall_tension / (kt * rm)
         b = DiagramBuilder()
-        speed = b.AddNamedSystem("speed_limit", Saturation([-p.max_motor_speed], [p.max_motor_speed]))
+        speed = b.AddNamedSystem("speed_limit", Saturation([-p.max_motor_speed], [p.max_motor_speed]))  # pyright: ignore[reportArgumentType]
         mux = b.AddNamedSystem("mux", Multiplexer([1, 4, 1]))  # [φ, θ₁, θ₂, θ̇₁, θ̇₂, u]
         # [stretch, (stall angle) - (φ + dt u), stall angle]
         affine = b.AddNamedSystem(
             "affine",
             AffineSystem(
-                D=np.array(
+                D=np.array(  # pyright: ignore[reportArgumentType]
                     [[rm, -r1, -r2, 0, 0, 0], [-1, r1 / rm, r2 / rm, 0, 0, -dt], [0, r1 / rm, r2 / rm, 0, 0, 0]]
                 ),
-                y0=np.array([0.0, stall, stall]),
+                y0=np.array([0.0, stall, stall]),  # pyright: ignore[reportArgumentType]
             ),
         )
-        relu = b.AddNamedSystem("relu", Saturation([0, 0, -np.inf], [np.inf, np.inf, np.inf]))
+        relu = b.AddNamedSystem("relu", Saturation([0, 0, -np.inf], [np.inf, np.inf, np.inf]))  # pyright: ignore[reportArgumentType]
         # [T, τ₁, τ₂, next φ before its range]
         gains = b.AddNamedSystem(
-            "gains", MatrixGain(np.array([[kt, 0, 0], [r1 * kt, 0, 0], [r2 * kt, 0, 0], [0, -1, 1]]))
+            "gains",
+            MatrixGain(np.array([[kt, 0, 0], [r1 * kt, 0, 0], [r2 * kt, 0, 0], [0, -1, 1]])),  # pyright: ignore[reportArgumentType]
         )
         split = b.AddNamedSystem("split", Demultiplexer([1, 2, 1]))
-        motor_range = b.AddNamedSystem("motor_range", Saturation([0.0], [p.max_motor_angle]))
+        motor_range = b.AddNamedSystem("motor_range", Saturation([0.0], [p.max_motor_angle]))  # pyright: ignore[reportArgumentType]
         self._hold = b.AddNamedSystem("motor", ZeroOrderHold(dt, 1))
         b.Connect(self._hold.get_output_port(), mux.get_input_port(0))
         b.Connect(speed.get_output_port(), mux.get_input_port(2))
@@ -192,4 +193,4 @@ class TendonTransmission(Diagram):
     def set_motor_angle(self, context, angle: float) -> None:
         """Sets the motor angle (rad) in this system's `context`, e.g. to reset to a grasp."""
         phi = as_scalar(angle, "angle", low=0.0, high=self._params.max_motor_angle)
-        self._hold.SetVectorState(self.GetMutableSubsystemContext(self._hold, context), [phi])
+        self._hold.SetVectorState(self.GetMutableSubsystemContext(self._hold, context), [phi])  # pyright: ignore[reportAttributeAccessIssue]
