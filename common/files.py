@@ -14,13 +14,18 @@ import os
 import tempfile
 import zipfile
 import zlib
+from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike):
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yields a temporary path beside `path`; on success renames it over `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -36,13 +41,13 @@ def atomic_path(path: str | os.PathLike):
         raise
 
 
-def write_bytes_atomic(path, data: bytes) -> Path:
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
 
 
-def write_text_atomic(path, text: str) -> Path:
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
@@ -56,11 +61,11 @@ def _json_default(obj):
     raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
-def write_json_atomic(path, obj) -> Path:
+def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
     return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
 
 
-def save_figure_atomic(fig, path, **kwargs) -> Path:
+def save_figure_atomic(fig: Figure, path: str | os.PathLike, **kwargs: Any) -> Path:
     """Saves a matplotlib figure as PNG through a temporary file."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", **kwargs)
@@ -124,7 +129,9 @@ def _check_field(path: Path, name: str, array: np.ndarray, spec: FieldSpec, size
             raise DatasetError(f"{path}: field {name!r} has values {unknown[:5]} outside {tuple(spec.choices)}")
 
 
-def save_dataset(path, arrays: dict[str, np.ndarray], *, schema: str, version: int, scenario: dict, seed: int) -> Path:
+def save_dataset(
+    path: str | os.PathLike, arrays: dict[str, np.ndarray], *, schema: str, version: int, scenario: dict, seed: int
+) -> Path:
     """Writes `arrays` to an .npz with a JSON header holding schema, version, scenario and seed."""
     header = {
         "schema": schema,
@@ -145,7 +152,7 @@ def save_dataset(path, arrays: dict[str, np.ndarray], *, schema: str, version: i
 
 
 def load_dataset(
-    path, *, schema: str, version: int, fields: dict[str, FieldSpec] | None = None
+    path: str | os.PathLike, *, schema: str, version: int, fields: dict[str, FieldSpec] | None = None
 ) -> tuple[dict[str, np.ndarray], dict]:
     """Loads a dataset written by `save_dataset`, checking its schema, version and fields.
 

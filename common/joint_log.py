@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
+import os
 import zipfile
 import zlib
 from collections.abc import Sequence
@@ -165,7 +166,9 @@ def _read_npz(path: Path, joints: tuple, pose_columns: tuple) -> tuple[list[str]
     return header, table
 
 
-def read_joint_log(path, joints: Sequence[str], pose_columns: Sequence[str] | None = None) -> JointLog:
+def read_joint_log(
+    path: str | os.PathLike, joints: Sequence[str], pose_columns: Sequence[str] | None = None
+) -> JointLog:
     """Reads and checks a log (`.npz`, else CSV).
 
     Args:
@@ -211,7 +214,7 @@ def read_joint_log(path, joints: Sequence[str], pose_columns: Sequence[str] | No
     )
 
 
-def write_csv_atomic(path, columns: dict[str, np.ndarray]) -> Path:
+def write_csv_atomic(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> Path:
     """Writes equal-length 1-D columns as a CSV with a header, every number in its shortest exact
     decimal form (so that reading it back gives the same floats bit for bit), atomically."""
     names = list(columns)

@@ -9,8 +9,10 @@ sum with a disk is again one, which makes first contact along a line a ray cast.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from contactkit.common.validation import as_matrix, as_scalar, as_vector
 
@@ -21,25 +23,25 @@ def rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def cross2(a, b):
+def cross2(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     """The z component of the cross product of planar vectors (broadcasts over leading axes)."""
     a, b = np.asarray(a), np.asarray(b)
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-def unit(theta):
+def unit(theta: ArrayLike) -> np.ndarray:
     """The unit vector(s) at angle(s) `theta`, shape (..., 2)."""
     theta = np.asarray(theta, dtype=float)
     return np.stack([np.cos(theta), np.sin(theta)], axis=-1)
 
 
-def left_normal(theta):
+def left_normal(theta: ArrayLike) -> np.ndarray:
     """The unit normal(s) 90° counter-clockwise from the direction(s) at angle `theta`."""
     theta = np.asarray(theta, dtype=float)
     return np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
 
 
-def chain_forward_kinematics(q, link_lengths) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def chain_forward_kinematics(q: ArrayLike, link_lengths: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Joint origins, absolute link angles and tip of a planar serial chain (paper 000, eq. 1).
 
     Joint i sits at the start of link i; link i's absolute angle is q[0] + ... + q[i].
@@ -56,7 +58,7 @@ def chain_forward_kinematics(q, link_lengths) -> tuple[np.ndarray, np.ndarray, n
     return origins, angles, ends[-1]
 
 
-def pose_to_matrix(pose) -> np.ndarray:
+def pose_to_matrix(pose: ArrayLike) -> np.ndarray:
     """A planar pose (x, y, θ) as a 3x3 homogeneous transform."""
     x, y, theta = as_vector(pose, "pose", 3)
     T = np.eye(3)
@@ -65,7 +67,7 @@ def pose_to_matrix(pose) -> np.ndarray:
     return T
 
 
-def to_frame(pose, p) -> np.ndarray:
+def to_frame(pose: Sequence[float] | np.ndarray, p: ArrayLike) -> np.ndarray:
     """Points p (..., 2) of the parent frame expressed in the frame at planar pose (x, y, θ)."""
     x, y, theta = pose
     c, s = np.cos(theta), np.sin(theta)
@@ -73,7 +75,7 @@ def to_frame(pose, p) -> np.ndarray:
     return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
 
 
-def from_frame(pose, p) -> np.ndarray:
+def from_frame(pose: Sequence[float] | np.ndarray, p: ArrayLike) -> np.ndarray:
     """Points p (..., 2) of the frame at planar pose (x, y, θ) expressed in its parent."""
     x, y, theta = pose
     c, s = np.cos(theta), np.sin(theta)
@@ -81,7 +83,7 @@ def from_frame(pose, p) -> np.ndarray:
     return np.stack([x + c * p[..., 0] - s * p[..., 1], y + s * p[..., 0] + c * p[..., 1]], axis=-1)
 
 
-def transform_points(pose, points) -> np.ndarray:
+def transform_points(pose: ArrayLike, points: ArrayLike) -> np.ndarray:
     """Maps points (k, 2) from a frame at planar pose (x, y, θ) to its parent frame."""
     T = pose_to_matrix(pose)
     points = as_matrix(points, "points", None, 2)
@@ -105,7 +107,7 @@ class RoundedPolygon:
         object.__setattr__(self, "vertices", vertices)
         object.__setattr__(self, "radius", as_scalar(self.radius, "radius", low=0.0))
 
-    def edges(self):
+    def edges(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Core edges as (start, end) pairs; a segment has one, a polygon k (closed)."""
         v = self.vertices
         if len(v) == 2:
@@ -117,7 +119,7 @@ class RoundedPolygon:
         return RoundedPolygon(self.vertices @ T[:2, :2].T + T[:2, 2], self.radius)
 
 
-def capsule(start, end, radius: float) -> RoundedPolygon:
+def capsule(start: ArrayLike, end: ArrayLike, radius: float) -> RoundedPolygon:
     return RoundedPolygon(np.array([start, end], dtype=float), radius)
 
 
@@ -125,7 +127,7 @@ def rectangle(x_min: float, x_max: float, y_min: float, y_max: float) -> Rounded
     return RoundedPolygon(np.array([[x_min, y_min], [x_max, y_min], [x_max, y_max], [x_min, y_max]]), 0.0)
 
 
-def convex_hull(points) -> np.ndarray:
+def convex_hull(points: ArrayLike) -> np.ndarray:
     """The vertices (k, 2) of the convex hull of points (m, 2), counter-clockwise from the lowest x
     (then lowest y), without repeated or collinear vertices (Andrew's monotone chain). Fewer than
     3 vertices come back when the points are collinear (a segment) or all equal (one point)."""
@@ -153,7 +155,7 @@ def convex_hull(points) -> np.ndarray:
     return hull if len(hull) >= 2 else hull[:1]
 
 
-def closest_point_on_segment(p, a, b) -> tuple[np.ndarray, float]:
+def closest_point_on_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
     """The point of segment ab nearest to p and its parameter t in [0, 1]."""
     ab = b - a
     denom = float(ab @ ab)
@@ -167,7 +169,7 @@ def _inside_convex(p, vertices) -> bool:
     return all(s >= 0 for s in signs) or all(s <= 0 for s in signs)
 
 
-def signed_distance(p, shape: RoundedPolygon) -> float:
+def signed_distance(p: ArrayLike, shape: RoundedPolygon) -> float:
     """Signed distance from point p to the shape's boundary (negative inside)."""
     p = as_vector(p, "p", 2)
     core = min(np.linalg.norm(p - closest_point_on_segment(p, a, b)[0]) for a, b in shape.edges())
@@ -176,7 +178,7 @@ def signed_distance(p, shape: RoundedPolygon) -> float:
     return float(core - shape.radius)
 
 
-def closest_boundary_point(p, shape: RoundedPolygon) -> np.ndarray:
+def closest_boundary_point(p: ArrayLike, shape: RoundedPolygon) -> np.ndarray:
     """The point of the shape's boundary nearest to an outside point p."""
     p = as_vector(p, "p", 2)
     best = min((closest_point_on_segment(p, a, b)[0] for a, b in shape.edges()), key=lambda c: np.linalg.norm(p - c))
@@ -213,7 +215,9 @@ def _ray_segment(origin, direction, a, b) -> float:
     return float(t) if t >= 0.0 and 0.0 <= u <= 1.0 else np.inf
 
 
-def ray_hit_distance(origin, direction, shape: RoundedPolygon, extra_radius: float = 0.0) -> float:
+def ray_hit_distance(
+    origin: ArrayLike, direction: ArrayLike, shape: RoundedPolygon, extra_radius: float = 0.0
+) -> float:
     """How far a disk of radius `extra_radius` centred at `origin` travels along `direction`
     before it touches `shape` (inf if never). The disk must start outside the shape."""
     origin = as_vector(origin, "origin", 2)
@@ -267,7 +271,7 @@ def outline(shape: RoundedPolygon, spacing: float = 2e-4) -> np.ndarray:
     return np.vstack([side_right, cap_b, side_left, cap_a, side_right[:1]])
 
 
-def polyline_intersections(p, q) -> np.ndarray:
+def polyline_intersections(p: ArrayLike, q: ArrayLike) -> np.ndarray:
     """All crossing points (k, 2) of polylines p (m, 2) and q (n, 2), vectorised over segments."""
     p = as_matrix(p, "p", None, 2)
     q = as_matrix(q, "q", None, 2)

@@ -19,7 +19,7 @@ def _key_to_int(key) -> int:
     return int.from_bytes(digest[:8], "little")
 
 
-def rng_for(seed: int, *keys) -> np.random.Generator:
+def rng_for(seed: int, *keys: int | str) -> np.random.Generator:
     """An independent `numpy.random.Generator` for the stream named by `keys` under `seed`."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
@@ -27,6 +27,6 @@ def rng_for(seed: int, *keys) -> np.random.Generator:
     return np.random.default_rng(sequence)
 
 
-def derived_seed(seed: int, *keys) -> int:
+def derived_seed(seed: int, *keys: int | str) -> int:
     """A 32-bit integer seed for the stream `keys`, for APIs that take an int (Drake, sklearn)."""
     return int(rng_for(seed, *keys).integers(0, 2**31 - 1))

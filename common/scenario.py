@@ -11,8 +11,11 @@ import copy
 import dataclasses
 import typing
 from pathlib import Path
+from typing import Any, TypeVar
 
 from pydrake.common.yaml import yaml_load_typed
+
+T = TypeVar("T")
 
 
 class ScenarioError(ValueError):
@@ -31,7 +34,7 @@ def _set_path(data: dict, dotted: str, value) -> None:
     node[keys[-1]] = value
 
 
-def resolve_annotations(cls, seen=None) -> None:
+def resolve_annotations(cls: type, seen: set | None = None) -> None:
     """Replaces string annotations (from `from __future__ import annotations`) of `cls` and of
     the dataclasses it nests with real types, which yaml_load_typed needs to merge YAML in."""
     seen = set() if seen is None else seen
@@ -89,7 +92,7 @@ def _typed(schema: type, data: dict):
     return yaml_load_typed(schema=schema, data=text, defaults=schema())
 
 
-def load_scenario(schema: type, path: str | Path | None = None, overrides: list[str] | None = None):
+def load_scenario(schema: type[T], path: str | Path | None = None, overrides: list[str] | None = None) -> T:
     """Returns a `schema` instance: defaults, then the YAML at `path`, then `key=value` overrides."""
     import yaml
 
@@ -124,6 +127,6 @@ def load_scenario(schema: type, path: str | Path | None = None, overrides: list[
     return _typed(schema, data)
 
 
-def scenario_to_dict(scenario) -> dict:
+def scenario_to_dict(scenario: Any) -> dict:
     """The scenario as plain data, for dataset headers and metrics.json."""
     return dataclasses.asdict(scenario)

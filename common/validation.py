@@ -7,11 +7,15 @@ helpers, so that bad input fails early with a message naming the argument and wh
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+T = TypeVar("T", float, np.ndarray)
 
 
-def as_array(value, name: str, shape: tuple | None = None, *, finite: bool = True) -> np.ndarray:
+def as_array(value: ArrayLike, name: str, shape: tuple | None = None, *, finite: bool = True) -> np.ndarray:
     """Returns `value` as a float ndarray, checking its shape (None entries match any size)."""
     try:
         array = np.asarray(value, dtype=float)
@@ -27,7 +31,7 @@ def as_array(value, name: str, shape: tuple | None = None, *, finite: bool = Tru
     return array
 
 
-def port_label(name: str, system=None) -> str:
+def port_label(name: str, system: object | None = None) -> str:
     """`name` prefixed by the system's path in its diagram (or its name), for port error messages.
 
     With two estimators of one class in a diagram, "station::left_estimator: port q: ..." says
@@ -42,7 +46,7 @@ def port_label(name: str, system=None) -> str:
     return f"{'::'.join(parts)}: port {name}"
 
 
-def finite_port_value(value, name: str, system=None) -> np.ndarray:
+def finite_port_value(value: object, name: str, system: object | None = None) -> np.ndarray:
     """A port's vector value as an array, raising when it holds NaN or inf.
 
     The port's declared size already fixes the shape, so this is the cheap check for the inner
@@ -54,7 +58,7 @@ def finite_port_value(value, name: str, system=None) -> np.ndarray:
     return array
 
 
-def finite_result(value, names: str, what: str = "the result"):
+def finite_result(value: T, names: str, what: str = "the result") -> T:
     """Returns `value` (an array or float) when every entry is finite; else a ValueError naming
     `names`, the arguments whose sizes put `what` beyond float range."""
     if not np.all(np.isfinite(value)):
@@ -62,18 +66,20 @@ def finite_result(value, names: str, what: str = "the result"):
     return value
 
 
-def as_vector(value, name: str, size: int | None = None, *, finite: bool = True) -> np.ndarray:
+def as_vector(value: ArrayLike, name: str, size: int | None = None, *, finite: bool = True) -> np.ndarray:
     """Returns `value` as a 1-D float array of length `size` (any length when None)."""
     return as_array(value, name, (size,), finite=finite)
 
 
-def as_matrix(value, name: str, rows: int | None = None, cols: int | None = None, *, finite: bool = True) -> np.ndarray:
+def as_matrix(
+    value: ArrayLike, name: str, rows: int | None = None, cols: int | None = None, *, finite: bool = True
+) -> np.ndarray:
     """Returns `value` as a 2-D float array of shape (rows, cols)."""
     return as_array(value, name, (rows, cols), finite=finite)
 
 
 def as_scalar(
-    value,
+    value: ArrayLike,
     name: str,
     *,
     low: float | None = None,
@@ -91,7 +97,7 @@ def as_scalar(
 
 
 def check_range(
-    value,
+    value: ArrayLike,
     name: str,
     *,
     low: float | None = None,
@@ -113,14 +119,14 @@ def check_range(
             raise ValueError(f"{name}: expected values {op} {high}, got {value!r}")
 
 
-def as_positive_vector(value, name: str, size: int | None = None) -> np.ndarray:
+def as_positive_vector(value: ArrayLike, name: str, size: int | None = None) -> np.ndarray:
     """A finite 1-D array whose entries are all strictly positive."""
     array = as_vector(value, name, size)
     check_range(array, name, low=0.0, low_inclusive=False)
     return array
 
 
-def as_index(value, name: str, low: int, high: int) -> int:
+def as_index(value: object, name: str, low: int, high: int) -> int:
     """Returns `value` as an int in [low, high] (inclusive)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name}: expected an integer in [{low}, {high}], got {value!r}")
@@ -129,7 +135,7 @@ def as_index(value, name: str, low: int, high: int) -> int:
     return int(value)
 
 
-def check_choice(value, name: str, choices: Iterable) -> None:
+def check_choice(value: object, name: str, choices: Iterable) -> None:
     """Raises ValueError when `value` is not one of `choices`."""
     choices = tuple(choices)
     if value not in choices:

@@ -27,9 +27,10 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_scalar, as_vector
 from contactkit.controllers.differential_ik import saturate_spatial_velocity
@@ -53,7 +54,7 @@ def _check_wrench_args(f_c, m_c, n, f_min, f_max, mu_s):
     return f_c, m_c, n, f_min, f_max, mu_s
 
 
-def sp_correction(f_c, m_c, n, f_min, f_max, mu_s) -> np.ndarray:
+def sp_correction(f_c: ArrayLike, m_c: ArrayLike, n: ArrayLike, f_min: float, f_max: float, mu_s: float) -> np.ndarray:
     """e_c = [e_f; e_m] of Algorithm 1 (SP method), in C (N, N·m).
 
     Args:
@@ -78,7 +79,18 @@ def _finite_correction(e: np.ndarray, f_c, m_c) -> np.ndarray:
     return e
 
 
-def ep_correction(f_c, m_c, n, f_min, f_max, mu_s, mu_t, k_mb, l1, l2) -> np.ndarray:
+def ep_correction(
+    f_c: ArrayLike,
+    m_c: ArrayLike,
+    n: ArrayLike,
+    f_min: float,
+    f_max: float,
+    mu_s: float,
+    mu_t: float,
+    k_mb: float,
+    l1: float,
+    l2: float,
+) -> np.ndarray:
     """e_c = [e_f; e_m] of Algorithm 2 (EP method), in C (N, N·m).
 
     Args as `sp_correction`, and:
@@ -215,28 +227,28 @@ class _WrenchToVelocityController(LeafSystem):
             prerequisites_of_calc=ticket,
         )
 
-    def wrench_measured_input(self):
+    def wrench_measured_input(self) -> InputPort:
         """[f_c; m_c] (N, N·m): the wrench the object exerts on the plate, about C, in C."""
         return self._wrench_port
 
-    def X_WC_input(self):
+    def X_WC_input(self) -> InputPort:
         """The pose of contact frame C in the world (RigidTransform)."""
         return self._pose_port
 
-    def V_WE_desired_output(self):
+    def V_WE_desired_output(self) -> OutputPort:
         """The commanded spatial velocity [ω; v] of C in the world (rad/s, m/s), saturated."""
         return self._out
 
-    def input_fault_output(self):
+    def input_fault_output(self) -> OutputPort:
         """1 while the last update saw a non-finite wrench or pose (and commanded zero), else 0."""
         return self._fault
 
-    def correction(self, wrench) -> np.ndarray:
+    def correction(self, wrench: ArrayLike) -> np.ndarray:
         """e_c (6, in C) for a measured wrench [f_c; m_c], as the controller computes it."""
         wrench = as_vector(wrench, "wrench", 6)
         return self._correction(wrench[:3], wrench[3:])
 
-    def command_in_C(self, wrench) -> np.ndarray:
+    def command_in_C(self, wrench: ArrayLike) -> np.ndarray:
         """ξ_d = [v_d; ω_d] in C (m/s, rad/s): K_c·e_c, each part saturated to its speed limit."""
         e = self.correction(wrench)
         return self._command_from_correction(e)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from contactkit.common.validation import as_index, as_scalar, as_vector
 
@@ -91,10 +92,10 @@ class GraspWaypoints:
 
 
 def grasp_waypoints(
-    centre_W,
+    centre_W: ArrayLike,
     heading: float,
     radius: float,
-    hand_position_W,
+    hand_position_W: ArrayLike,
     open_reach: float,
     palm_half_thickness: float,
     config: GraspConfig,
@@ -128,7 +129,16 @@ def grasp_waypoints(
 
 
 def closing_step(
-    command, q, q_open, open_posture, joint: int, lag: float, step: float, threshold: float, limit: float, alpha: float
+    command: np.ndarray,
+    q: np.ndarray,
+    q_open: np.ndarray,
+    open_posture: np.ndarray,
+    joint: int,
+    lag: float,
+    step: float,
+    threshold: float,
+    limit: float,
+    alpha: float,
 ) -> tuple[np.ndarray, int, float]:
     """One update of the sequential closing: ramps joint `joint` by `step`, or moves on.
 

@@ -17,13 +17,15 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.multibody.inverse_kinematics import (
     DifferentialInverseKinematicsParameters,
     DifferentialInverseKinematicsStatus,
     DoDifferentialInverseKinematics,
 )
-from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import LeafSystem
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame, JacobianWrtVariable
+from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_scalar, as_vector
 
@@ -47,7 +49,9 @@ class DifferentialIkConfig:
     velocity_limit_scale: float = 0.5
 
 
-def make_differential_ik_parameters(plant, q_nominal, config: DifferentialIkConfig):
+def make_differential_ik_parameters(
+    plant: MultibodyPlant, q_nominal: ArrayLike, config: DifferentialIkConfig
+) -> DifferentialInverseKinematicsParameters:
     """Drake's parameters for `plant` (an arm-only control plant) with the limits of `config`."""
     n = plant.num_positions()
     q_nominal = as_vector(q_nominal, "q_nominal", n)
@@ -62,14 +66,14 @@ def make_differential_ik_parameters(plant, q_nominal, config: DifferentialIkConf
     params.set_joint_centering_gain(config.joint_centering_gain * np.eye(n))  # pyright: ignore[reportArgumentType]
     params.set_joint_position_limits((plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()))
     scale = config.velocity_limit_scale
-    params.set_joint_velocity_limits((scale * plant.GetVelocityLowerLimits(), scale * plant.GetVelocityUpperLimits()))
+    params.set_joint_velocity_limits((scale * plant.GetVelocityLowerLimits(), scale * plant.GetVelocityUpperLimits()))  # pyright: ignore[reportOperatorIssue]
     s = config.max_linear_speed
     params.set_end_effector_translational_velocity_limits(-s * np.ones(3), s * np.ones(3))  # pyright: ignore[reportArgumentType]
     params.set_end_effector_angular_speed_limit(config.max_angular_speed)
     return params
 
 
-def saturate_spatial_velocity(V, max_linear_speed: float, max_angular_speed: float) -> np.ndarray:
+def saturate_spatial_velocity(V: ArrayLike, max_linear_speed: float, max_angular_speed: float) -> np.ndarray:
     """Scales the angular and the linear part of V = [ω; v] down to their speed limits, keeping
     their directions. (Drake applies its end-effector limits only when it knows the frame, not
     in the V/J form used here, so the command is saturated before the solve.) Checks its
@@ -81,7 +85,7 @@ def saturate_spatial_velocity(V, max_linear_speed: float, max_angular_speed: flo
     return saturate_spatial_velocity_unchecked(V, max_linear_speed, max_angular_speed)
 
 
-def saturate_spatial_velocity_unchecked(V, max_linear_speed: float, max_angular_speed: float) -> np.ndarray:
+def saturate_spatial_velocity_unchecked(V: ArrayLike, max_linear_speed: float, max_angular_speed: float) -> np.ndarray:
     """`saturate_spatial_velocity` without the argument checks (finite V, limits >= 0)."""
     V = np.array(V, dtype=float)
     for part, limit in ((slice(0, 3), max_angular_speed), (slice(3, 6), max_linear_speed)):
@@ -96,15 +100,28 @@ def saturate_spatial_velocity_unchecked(V, max_linear_speed: float, max_angular_
     return V
 
 
-def differential_ik_step(plant, context, frame_E, q, v, V_WE_desired, params) -> np.ndarray:
+def differential_ik_step(
+    plant: MultibodyPlant,
+    context: Context,
+    frame_E: Frame,
+    q: np.ndarray,
+    v: np.ndarray,
+    V_WE_desired: np.ndarray,
+    params: DifferentialInverseKinematicsParameters,
+) -> np.ndarray:
     """One differential IK solve: the joint velocity that best realises `V_WE_desired` at `q`.
 
     Returns zero velocity when the program has no solution (the arm then holds still rather than
     jump), which is also what happens at a joint limit in the commanded direction.
     """
-    plant.SetPositions(context, q)
+    plant.SetPositions(context, q)  # pyright: ignore[reportArgumentType]
     J_WE = plant.CalcJacobianSpatialVelocity(
-        context, JacobianWrtVariable.kV, frame_E, np.zeros(3), plant.world_frame(), plant.world_frame()
+        context,
+        JacobianWrtVariable.kV,
+        frame_E,
+        np.zeros(3),  # pyright: ignore[reportArgumentType]
+        plant.world_frame(),
+        plant.world_frame(),
     )
     result = DoDifferentialInverseKinematics(q, v, V_WE_desired, J_WE, params)
     if result.status != DifferentialInverseKinematicsStatus.kSolutionFound or result.joint_velocities is None:
@@ -175,19 +192,19 @@ class DifferentialIkVelocityIntegrator(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(self._state)},
         )
 
-    def V_WE_desired_input(self):
+    def V_WE_desired_input(self) -> InputPort:
         return self._V_port
 
-    def arm_state_desired_output(self):
+    def arm_state_desired_output(self) -> OutputPort:
         return self._out
 
-    def input_fault_output(self):
+    def input_fault_output(self) -> OutputPort:
         return self._fault
 
-    def SetInitialConfiguration(self, context, q) -> None:
+    def SetInitialConfiguration(self, context: Context, q: ArrayLike) -> None:
         """Resets the commanded configuration (rad), zeroes the commanded velocity."""
         q = as_vector(q, "q", self._n)
-        context.SetDiscreteState(self._state, np.concatenate([q, np.zeros(self._n), [context.get_time(), 0.0]]))
+        context.SetDiscreteState(self._state, np.concatenate([q, np.zeros(self._n), [context.get_time(), 0.0]]))  # pyright: ignore[reportArgumentType]
 
     def _update(self, context, discrete_state):
         V = np.asarray(self._V_port.Eval(context), dtype=float)

@@ -24,16 +24,18 @@ inside its side.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
 
+from contactkit.common.planar import RoundedPolygon
 from contactkit.common.validation import as_scalar
 
 RIGHT = 1  # bins 1-4, the MF1 side (y > 0 in B)
 LEFT = -1  # bins 5-10
 
 
-def lateral_extent(shapes) -> tuple[float, float]:
+def lateral_extent(shapes: Iterable[RoundedPolygon]) -> tuple[float, float]:
     """(y_min, y_max) over rounded polygons (`common.planar.RoundedPolygon`) in one frame (m)."""
     shapes = list(shapes)
     if not shapes:

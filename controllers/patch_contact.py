@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from contactkit.common.validation import as_scalar, as_vector, finite_result
 
@@ -27,7 +28,7 @@ from contactkit.common.validation import as_scalar, as_vector, finite_result
 CORNER_SIGNS = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
 
 
-def pressure_coefficients(f_cz: float, m_cx: float, m_cy: float, l1: float, l2: float):
+def pressure_coefficients(f_cz: float, m_cx: float, m_cy: float, l1: float, l2: float) -> tuple[float, ...]:
     """(p0, a, b) of p = p0 + a·x + b·y (Pa, Pa/m, Pa/m) from the normal force and moments.
 
     Solving eqs. (5)-(7) over the rectangle |x| <= l1/2, |y| <= l2/2, whose first moments vanish
@@ -102,7 +103,7 @@ def eccentric_point(f_cz: float, m_cx: float, m_cy: float) -> np.ndarray:
     return finite_result(point, "f_cz, m_cx, m_cy", "the eccentric point")
 
 
-def in_central_core(point, l1: float, l2: float) -> bool:
+def in_central_core(point: ArrayLike, l1: float, l2: float) -> bool:
     """Whether E lies strictly inside the central core: the rhombus |x|/(l1/6) + |y|/(l2/6) < 1.
 
     The rhombus has diagonals l1/3 and l2/3 (Section II-C); inside it every corner pressure is
@@ -115,7 +116,7 @@ def in_central_core(point, l1: float, l2: float) -> bool:
         return bool(6.0 * abs(x) / l1 + 6.0 * abs(y) / l2 < 1.0)
 
 
-def in_friction_cone(f_c, mu_s: float, n=(0.0, 0.0, 1.0)) -> bool:
+def in_friction_cone(f_c: ArrayLike, mu_s: float, n: ArrayLike = (0.0, 0.0, 1.0)) -> bool:
     """Eq. (3): f_n ≥ 0 and f_t ≤ μ_s·f_n, with f_n = f_c·n and f_t the tangential magnitude."""
     f_c = as_vector(f_c, "f_c", 3)
     n = unit_normal(n)
@@ -180,7 +181,7 @@ def pressure_section_modulus(l1: float, l2: float) -> float:
     return float(finite_result(l1 * l2 * min(l1, l2) / 6.0, "l1, l2", "the section modulus"))
 
 
-def unit_normal(n) -> np.ndarray:
+def unit_normal(n: ArrayLike) -> np.ndarray:
     """The contact normal as a unit 3-vector, rejecting (near-)zero vectors."""
     n = as_vector(n, "n", 3)
     norm = math.hypot(*n)  # scaled internally: no overflow of the squares
@@ -189,7 +190,7 @@ def unit_normal(n) -> np.ndarray:
     return n / norm
 
 
-def tangential_unit(v: np.ndarray, n: np.ndarray, tol: float = 1e-12):
+def tangential_unit(v: np.ndarray, n: np.ndarray, tol: float = 1e-12) -> tuple[tuple[float, float, float], float]:
     """((n × v) × n)/|n × v| (Algorithm 1 line 3, Algorithm 2 line 3) and |n × v|.
 
     (n × v) × n is v's component tangent to the patch; when it vanishes the direction is undefined

@@ -9,7 +9,10 @@ far target gives motion at constant speed and a near one a smooth stop.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from contactkit.common.validation import as_scalar, as_vector
 from contactkit.controllers.differential_ik import saturate_spatial_velocity_unchecked
@@ -21,9 +24,9 @@ def wrap_angle(angle: float) -> float:
 
 
 def spatial_velocity_toward(
-    pose_B,
-    target,
-    p_HB_W,
+    pose_B: ArrayLike,
+    target: ArrayLike,
+    p_HB_W: ArrayLike,
     max_speed: float,
     gain: float = 4.0,
     max_angular_speed: float = 0.5,
@@ -54,7 +57,15 @@ def spatial_velocity_toward(
     return velocity_toward_unchecked(pose_B, target, r, max_speed, gain, max_angular_speed, angular_gain)
 
 
-def velocity_toward_unchecked(pose_B, target, p_HB_W, max_speed, gain, max_angular_speed, angular_gain):
+def velocity_toward_unchecked(
+    pose_B: np.ndarray,
+    target: Sequence[float] | np.ndarray,
+    p_HB_W: np.ndarray,
+    max_speed: float,
+    gain: float,
+    max_angular_speed: float,
+    angular_gain: float,
+) -> np.ndarray:
     """`spatial_velocity_toward` without the argument checks, for a supervisor's update loop
     whose inputs its ports have already checked."""
     v_B = gain * (np.asarray(target[:2]) - pose_B[:2])

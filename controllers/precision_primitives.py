@@ -22,8 +22,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from contactkit.common.random import rng_for
 from contactkit.common.validation import as_index, as_matrix, as_scalar, as_vector
@@ -34,7 +35,9 @@ DIRECTIONS[np.abs(DIRECTIONS) < 1e-12] = 0.0
 MAX_SEGMENTS = 1_000_000  # a schedule longer than this is a mistake in its duration, not an episode
 
 
-def pmp_motor_velocities(velocity_reference, motor_map, speed: float, max_speed: float) -> np.ndarray:
+def pmp_motor_velocities(
+    velocity_reference: ArrayLike, motor_map: ArrayLike, speed: float, max_speed: float
+) -> np.ndarray:
     """Motor velocities [left, right] (rad/s, positive winds) for an object velocity reference.
 
     Args:
@@ -123,7 +126,7 @@ class RandomPrimitiveCommander(LeafSystem):
             prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()},
         )
 
-    def set_schedule(self, context, schedule: PrimitiveSchedule) -> None:
+    def set_schedule(self, context: Context, schedule: PrimitiveSchedule) -> None:
         if not isinstance(schedule, PrimitiveSchedule):
             raise TypeError(f"schedule: expected a PrimitiveSchedule, got {type(schedule).__name__}")
         context.get_mutable_abstract_parameter(self._schedule).set_value(schedule)
@@ -159,7 +162,7 @@ class PrecisionManipulationPrimitive(LeafSystem):
 
     def __init__(
         self,
-        motor_map,
+        motor_map: ArrayLike,
         speed: float,
         max_speed: float,
         period: float,
