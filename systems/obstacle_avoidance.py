@@ -85,8 +85,8 @@ class ObstacleAvoidanceSupervisor(ProbingSupervisor):
         name: str | None = None,
     ):
         c = config or AvoidanceConfig()
-        for name in ("obstacle_radius", "margin", "retry_dither"):
-            as_scalar(getattr(c, name), f"config.{name}", low=0.0)
+        for field in ("obstacle_radius", "margin", "retry_dither"):
+            as_scalar(getattr(c, field), f"config.{field}", low=0.0)
         as_scalar(c.pass_distance, "config.pass_distance", low=0.0, low_inclusive=False)
         as_index(c.retries, "config.retries", 0, 100)
         side_split = as_scalar(side_split, "side_split")

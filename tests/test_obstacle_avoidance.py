@@ -298,6 +298,11 @@ def test_the_supervisor_checks_its_configuration(knowledge):
         ObstacleAvoidanceSupervisor(knowledge.side_split, AvoidanceConfig(pass_distance=0.0))
 
 
+def test_the_supervisor_is_named_by_its_class_or_its_name_argument(knowledge):
+    assert ObstacleAvoidanceSupervisor(knowledge.side_split).get_name() == "ObstacleAvoidanceSupervisor"
+    assert ObstacleAvoidanceSupervisor(knowledge.side_split, name="left_probe").get_name() == "left_probe"
+
+
 # -- closed loop in the station -------------------------------------------------------------------------
 def test_the_model_based_loop_passes_a_pole_without_touching_it_again(knowledge):
     runner = DemoTrialRunner("obstacle_avoidance", FingerStationScenario(), "model_based", knowledge)
