@@ -28,10 +28,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, SceneGraph, Sphere
+from numpy.typing import ArrayLike
+from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, SceneGraph, Shape, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
@@ -67,7 +69,7 @@ def _polygon(points_3d: np.ndarray) -> RoundedPolygon:
     return RoundedPolygon(hull if len(hull) >= 2 else np.vstack([hull, hull]), 0.0)
 
 
-def shape_outline(shape, X_LG: RigidTransform, what: str) -> RoundedPolygon:
+def shape_outline(shape: Shape, X_LG: RigidTransform, what: str) -> RoundedPolygon:
     """The projection along z of a convex Drake shape at pose X_LG, in the x-y plane of frame L.
 
     what: names the shape in errors (body and geometry).
@@ -224,7 +226,13 @@ class CompliantChain:
     # -- reading a model ----------------------------------------------------------------------------
     @classmethod
     def from_plant(
-        cls, plant, scene_graph, joints, stiffness=None, rest_posture=None, base_shapes: bool = True
+        cls,
+        plant: MultibodyPlant,
+        scene_graph: SceneGraph,
+        joints: Sequence[str],
+        stiffness: ArrayLike | None = None,
+        rest_posture: ArrayLike | None = None,
+        base_shapes: bool = True,
     ) -> CompliantChain:
         """The chain of the named revolute joints of a finalized plant registered with `scene_graph`.
 
@@ -265,12 +273,12 @@ class CompliantChain:
         for joint in chain:
             X_bM = joint.frame_on_child().GetFixedPoseInBodyFrame()
             origin.append(X_bM.translation())
-            axis.append(_unit(X_bM.rotation().matrix() @ joint.revolute_axis(), f"joint {joint.name()!r} axis"))
+            axis.append(_unit(X_bM.rotation().matrix() @ joint.revolute_axis(), f"joint {joint.name()!r} axis"))  # pyright: ignore[reportAttributeAccessIssue]
         signs = np.ones(n)
         z_in_body = [axis[0]]  # B's z in b_i
         for i in range(n - 1):
             X_bF = chain[i + 1].frame_on_parent().GetFixedPoseInBodyFrame()
-            next_axis = X_bF.rotation().matrix() @ chain[i + 1].revolute_axis()
+            next_axis = X_bF.rotation().matrix() @ chain[i + 1].revolute_axis()  # pyright: ignore[reportAttributeAccessIssue]
             next_axis /= np.linalg.norm(next_axis)
             alignment = float(next_axis @ axis[i])
             if abs(abs(alignment) - 1.0) > _PARALLEL_TOLERANCE:
@@ -337,7 +345,7 @@ class CompliantChain:
         if rest_posture is not None:
             rest = as_vector(rest_posture, "rest_posture", n)
         else:
-            rest = np.array([springs[j.name()][1] if j.name() in springs else j.get_default_angle() for j in chain])
+            rest = np.array([springs[j.name()][1] if j.name() in springs else j.get_default_angle() for j in chain])  # pyright: ignore[reportAttributeAccessIssue]
         return cls(
             joint_names=tuple(j.name() for j in chain),
             link_names=tuple(j.child_body().name() for j in chain),
@@ -354,7 +362,12 @@ class CompliantChain:
 
     @classmethod
     def from_file(
-        cls, path_or_url, joints, stiffness=None, rest_posture=None, base_shapes: bool = True
+        cls,
+        path_or_url: str,
+        joints: Sequence[str],
+        stiffness: ArrayLike | None = None,
+        rest_posture: ArrayLike | None = None,
+        base_shapes: bool = True,
     ) -> CompliantChain:
         """The chain of the named joints of a URDF or SDFormat model, from a file path or a
         package URL (see `make_chain_plant`); the other arguments as `from_plant`'s."""
@@ -376,20 +389,20 @@ class CompliantChain:
         """The link of each outline `shapes_at` returns, in its order."""
         return tuple(i for i, shapes in enumerate(self.link_shapes) for _ in shapes)
 
-    def planar_angles(self, q) -> np.ndarray:
+    def planar_angles(self, q: ArrayLike) -> np.ndarray:
         """The planar joint angles φ = σ q + β (rad) of joint positions q (rad)."""
         return self.joint_signs * as_vector(q, "q", self.num_links) + self.joint_offsets
 
-    def planar_displacement(self, q, q_rest) -> np.ndarray:
+    def planar_displacement(self, q: ArrayLike, q_rest: ArrayLike) -> np.ndarray:
         """φ(q) - φ(q_rest) = σ (q - q_rest): the joint displacements in the chain's plane (rad)."""
         return self.joint_signs * (as_vector(q, "q", self.num_links) - as_vector(q_rest, "q_rest", self.num_links))
 
-    def link_poses(self, q) -> tuple[np.ndarray, np.ndarray]:
+    def link_poses(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Origins (n, 2) and absolute angles (n,) of every link frame in B at joint positions q."""
         origins, angles, _ = chain_forward_kinematics(self.planar_angles(q), self.link_lengths)
         return origins, angles
 
-    def shapes_at(self, q) -> list[RoundedPolygon]:
+    def shapes_at(self, q: ArrayLike) -> list[RoundedPolygon]:
         """Every link's outlines placed in B at joint positions q (rad), in `shape_links` order."""
         origins, angles = self.link_poses(q)
         placed = []
@@ -400,13 +413,13 @@ class CompliantChain:
             placed.extend(shape.transformed(T) for shape in shapes)
         return placed
 
-    def point_on_link(self, q, link: int, s: float) -> np.ndarray:
+    def point_on_link(self, q: ArrayLike, link: int, s: float) -> np.ndarray:
         """The point of link `link`'s x axis at distance s (m) from its joint, in B."""
         link = as_index(link, "link", 0, self.num_links - 1)
         origins, angles = self.link_poses(q)
         return origins[link] + as_scalar(s, "s") * np.array([np.cos(angles[link]), np.sin(angles[link])])
 
-    def link_coordinates(self, q, link: int, point) -> tuple[float, float]:
+    def link_coordinates(self, q: ArrayLike, link: int, point: ArrayLike) -> tuple[float, float]:
         """(distance along link `link`'s x axis from its joint, signed offset from the axis) of a
         point in B at joint positions q."""
         link = as_index(link, "link", 0, self.num_links - 1)
@@ -458,7 +471,7 @@ def _previous_x(chain, X_bL, i: int) -> np.ndarray:
     return X_b_prev.rotation().matrix() @ X_bL[i - 1].rotation().matrix()[:, 0]
 
 
-def make_chain_plant(path_or_url, first_joint: str | None = None):
+def make_chain_plant(path_or_url: str, first_joint: str | None = None) -> tuple[MultibodyPlant, SceneGraph]:
     """A MultibodyPlant of one URDF or SDFormat model and its SceneGraph, finalized.
 
     `path_or_url`: a file anywhere on disk (the nearest package.xml above it is registered, so

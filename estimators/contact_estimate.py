@@ -6,6 +6,7 @@ import dataclasses
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,7 +54,7 @@ class ContactEstimate:
         )
 
     @classmethod
-    def from_vector(cls, x) -> ContactEstimate:
+    def from_vector(cls, x: ArrayLike) -> ContactEstimate:
         x = np.asarray(x, dtype=float)
         link = None if x[0] < 0 else int(x[0])
         return cls(link, float(x[1]), x[2:4].copy(), x[4:6].copy(), float(x[6]), bool(x[7] > 0.5), float(x[8]))

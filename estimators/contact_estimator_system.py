@@ -25,9 +25,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.framework import Context, DiscreteStateIndex, EventStatus, InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_scalar, as_vector, finite_port_value, port_label
 from contactkit.estimators.contact_estimate import ContactEstimate
@@ -55,7 +56,7 @@ class Rearm:
         period, offset: the estimator's update period and first update time (s).
     """
 
-    def __init__(self, system: LeafSystem, num_joints: int, rest, period: float, offset: float):
+    def __init__(self, system: LeafSystem, num_joints: int, rest: DiscreteStateIndex, period: float, offset: float):
         self._system = system
         self._rest = rest
         self.rest_posture_port = system.DeclareVectorInputPort("rest_posture", num_joints)
@@ -96,7 +97,7 @@ class ContactEstimatorSystem(LeafSystem):
         with_hand_pose: declare the `hand_pose_measured` input (a RigidTransform X_WH).
     """
 
-    def __init__(self, num_joints: int, q_rest, rate: float, with_hand_pose: bool):
+    def __init__(self, num_joints: int, q_rest: ArrayLike, rate: float, with_hand_pose: bool):
         super().__init__()
         self._n = num_joints
         self._period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
@@ -117,27 +118,27 @@ class ContactEstimatorSystem(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(self._estimate)},
         )
 
-    def joint_positions_measured_input(self):
+    def joint_positions_measured_input(self) -> InputPort:
         return self._q_port
 
-    def hand_pose_measured_input(self):
+    def hand_pose_measured_input(self) -> InputPort:
         if self._pose_port is None:
             raise RuntimeError(f"{type(self).__name__} {self.get_name()!r} has no hand_pose_measured input")
         return self._pose_port
 
-    def rest_posture_input(self):
+    def rest_posture_input(self) -> InputPort:
         return self._rearm.rest_posture_port
 
-    def rearm_input(self):
+    def rearm_input(self) -> InputPort:
         return self._rearm.rearm_port
 
-    def contact_estimate_output(self):
+    def contact_estimate_output(self) -> OutputPort:
         return self._out
 
-    def SetRestPosture(self, context, q_rest) -> None:
+    def SetRestPosture(self, context: Context, q_rest: ArrayLike) -> None:
         """Sets the rest posture (rad) and forgets any contact seen so far."""
-        context.SetDiscreteState(int(self._rest), as_vector(q_rest, "q_rest", self._n))
-        context.SetDiscreteState(int(self._estimate), ContactEstimate.indeterminate().to_vector())
+        context.SetDiscreteState(int(self._rest), as_vector(q_rest, "q_rest", self._n))  # pyright: ignore[reportArgumentType]
+        context.SetDiscreteState(int(self._estimate), ContactEstimate.indeterminate().to_vector())  # pyright: ignore[reportArgumentType]
         self._forget(context)
 
     def _forget(self, context) -> None:

@@ -10,11 +10,14 @@ scikit-learn classifier; `EmpiricalContactEstimator` runs it on the joint-encode
 from __future__ import annotations
 
 import dataclasses
+import os
 import warnings
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector
+from pydrake.systems.framework import BasicVector, OutputPort
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -153,14 +156,14 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         self.metric = metric
         self.regularization = regularization
 
-    def fit(self, X, y):
+    def fit(self, X: ArrayLike, y: ArrayLike) -> NearestMeanContactClassifier:
         """Class means (and covariances) from displacements X (n_samples, n_features), labels y."""
         check_choice(self.metric, "metric", METRICS)
         alpha = as_scalar(self.regularization, "regularization", low=0.0, high=1.0)
-        X, y = validate_data(self, X, y, dtype=np.float64)
+        X, y = validate_data(self, X, y, dtype=np.float64)  # pyright: ignore[reportArgumentType]
         check_classification_targets(y)
         self.classes_, y_index = np.unique(y, return_inverse=True)
-        self.means_ = np.array([X[y_index == c].mean(axis=0) for c in range(len(self.classes_))])  # pyright: ignore[reportAttributeAccessIssue]
+        self.means_ = np.array([X[y_index == c].mean(axis=0) for c in range(len(self.classes_))])  # pyright: ignore[reportAttributeAccessIssue, reportIndexIssue]
         precisions = None
         if self.metric == "mahalanobis":
             self._fit_covariances(X, y_index, alpha)
@@ -208,21 +211,21 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         X = validate_data(self, X, reset=False, dtype=np.float64)
         return _scores(X, self.means_, self.metric, getattr(self, "precisions_", None))
 
-    def decision_function(self, X) -> np.ndarray:
+    def decision_function(self, X: ArrayLike) -> np.ndarray:
         """(n_samples, n_classes) scores, larger is nearer; (n_samples,) s₁ - s₀ for two classes."""
         scores = self._class_scores(X)
         return scores[:, 1] - scores[:, 0] if len(self.classes_) == 2 else scores
 
-    def predict_proba(self, X) -> np.ndarray:
+    def predict_proba(self, X: ArrayLike) -> np.ndarray:
         """(n_samples, n_classes) softmax(κ·scores), columns in the order of `classes_`."""
         return _probabilities(self._class_scores(X), self.concentration_)
 
-    def predict(self, X) -> np.ndarray:
+    def predict(self, X: ArrayLike) -> np.ndarray:
         """The label of the nearest class mean for each row of X."""
         scores = self._class_scores(X)
         return self.classes_[np.argmax(scores, axis=1)]
 
-    def save(self, path):
+    def save(self, path: str | os.PathLike) -> Path:
         """Writes the fitted model atomically to a versioned .npz (`load` reads it back)."""
         check_is_fitted(self)
         if self.classes_.dtype.kind not in "biuU":
@@ -232,7 +235,7 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         return save_dataset(path, arrays, schema=_SCHEMA, version=_VERSION, scenario=self.get_params(), seed=0)
 
     @classmethod
-    def load(cls, path) -> NearestMeanContactClassifier:
+    def load(cls, path: str | os.PathLike) -> NearestMeanContactClassifier:
         """A fitted classifier from a file written by `save`; raises DatasetError if it is not one."""
         arrays, header = load_dataset(path, schema=_SCHEMA, version=_VERSION)
         params = header.get("scenario")
@@ -320,7 +323,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
     def __init__(
         self,
         classifier: NearestMeanContactClassifier,
-        q_rest,
+        q_rest: ArrayLike,
         rate: float,
         chain: CompliantChain | None = None,
         location_points: dict | None = None,
@@ -359,7 +362,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
         classifier: NearestMeanContactClassifier,
         rate: float,
         location_points: dict,
-        rest_posture=None,
+        rest_posture: ArrayLike | None = None,
     ) -> EmpiricalContactEstimator:
         """The estimator of a chain (`rest_posture` defaults to the chain's)."""
         rest = chain.rest_posture if rest_posture is None else rest_posture
@@ -386,10 +389,10 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
             )
         return chain, points
 
-    def contact_location_output(self):
+    def contact_location_output(self) -> OutputPort:
         return self._location_port
 
-    def class_probabilities_output(self):
+    def class_probabilities_output(self) -> OutputPort:
         return self._probabilities_port
 
     def _scores_of(self, displacement: np.ndarray) -> np.ndarray:

@@ -16,11 +16,15 @@ count) before it is returned.
 from __future__ import annotations
 
 import dataclasses
+import os
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import skops.io as sio
+from numpy.typing import ArrayLike
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.ensemble import RandomForestClassifier
 from sklearn.model_selection import StratifiedKFold, cross_val_score
@@ -73,13 +77,13 @@ def _check_xy(X, y, name="X"):
     return X, y
 
 
-def per_class_accuracy(y_true, y_pred, classes) -> dict:
+def per_class_accuracy(y_true: ArrayLike, y_pred: ArrayLike, classes: Sequence[str]) -> dict:
     """Fraction of each class's samples predicted as that class (recall)."""
     y_true, y_pred = np.asarray(y_true), np.asarray(y_pred)
     return {c: float(np.mean(y_pred[y_true == c] == c)) if np.any(y_true == c) else None for c in classes}
 
 
-def binary_accuracy(y_true, y_pred, positive: str) -> float:
+def binary_accuracy(y_true: ArrayLike, y_pred: ArrayLike, positive: str) -> float:
     """Accuracy of `positive` versus the rest, from multi-class predictions."""
     return float(np.mean((np.asarray(y_true) == positive) == (np.asarray(y_pred) == positive)))
 
@@ -92,14 +96,16 @@ def top_features(forest_pipeline: Pipeline, count: int) -> np.ndarray:
     return np.argsort(importances)[::-1][:count]
 
 
-def cross_validation_accuracy(kind: str, X, y, seed: int, folds: int = 5) -> float:
+def cross_validation_accuracy(kind: str, X: ArrayLike, y: ArrayLike, seed: int, folds: int = 5) -> float:
     """Mean accuracy of stratified `folds`-fold cross-validation on (X, y)."""
     X, y = _check_xy(X, y)
     split = StratifiedKFold(n_splits=folds, shuffle=True, random_state=seed)
     return float(np.mean(cross_val_score(make_classifier(kind, seed), X, y, cv=split)))
 
 
-def transfer_report(kind: str, X_train, y_train, X_test, y_test, seed: int) -> dict:
+def transfer_report(
+    kind: str, X_train: ArrayLike, y_train: ArrayLike, X_test: ArrayLike, y_test: ArrayLike, seed: int
+) -> dict:
     """Fits `kind` on the training set and scores it on the test set: accuracy, per-mode
     accuracy, drop-vs-rest accuracy, and the fitted model."""
     X_train, y_train = _check_xy(X_train, y_train, "X_train")
@@ -123,7 +129,7 @@ class ForestPredictor:
     (depth × 4) small numpy calls instead of a Python call per tree.
     """
 
-    def __init__(self, forest):
+    def __init__(self, forest: RandomForestClassifier):
         if isinstance(forest, Pipeline):
             forest = forest.named_steps["forest"]
         if not isinstance(forest, RandomForestClassifier) or not hasattr(forest, "estimators_"):
@@ -150,7 +156,7 @@ class ForestPredictor:
             self._value[nodes] = value / value.sum(axis=1, keepdims=True)
         self._depth = max(e.get_depth() for e in forest.estimators_)
 
-    def predict_proba_one(self, x) -> np.ndarray:
+    def predict_proba_one(self, x: ArrayLike) -> np.ndarray:
         """Class probabilities (in `classes_` order) of one feature vector."""
         x = as_vector(x, "x", self.n_features)
         node = self._roots
@@ -162,7 +168,7 @@ class ForestPredictor:
 class ProbabilityPredictor:
     """Any fitted scikit-learn classifier with `predict_proba`, behind `ForestPredictor`'s interface."""
 
-    def __init__(self, model):
+    def __init__(self, model: Any):
         if not callable(getattr(model, "predict_proba", None)) or not hasattr(model, "classes_"):
             raise TypeError(
                 f"model: expected a fitted classifier with predict_proba, got {type(model).__name__}"
@@ -175,13 +181,13 @@ class ProbabilityPredictor:
             raise TypeError(f"model: {type(model).__name__} is not fitted (no n_features_in_)")
         self.n_features = int(n_features)
 
-    def predict_proba_one(self, x) -> np.ndarray:
+    def predict_proba_one(self, x: ArrayLike) -> np.ndarray:
         """Class probabilities (in `classes_` order) of one feature vector."""
         x = as_vector(x, "x", self.n_features)
         return np.asarray(self._model.predict_proba(x[None, :])[0], dtype=float)
 
 
-def make_predictor(model):
+def make_predictor(model: Any) -> ForestPredictor | ProbabilityPredictor:
     """The fastest predictor for a fitted classifier: `ForestPredictor` for a forest (or "rf"
     pipeline), `ProbabilityPredictor` for anything else with `predict_proba`."""
     forest = model.named_steps.get("forest") if isinstance(model, Pipeline) and len(model.steps) == 1 else model
@@ -250,7 +256,7 @@ def check_saved_model(saved: SavedModel, where: str = "saved") -> SavedModel:
     return saved
 
 
-def save_model(path, saved: SavedModel) -> Path:
+def save_model(path: str | os.PathLike, saved: SavedModel) -> Path:
     """Writes `saved` atomically with skops.io, with the format name and version."""
     check_saved_model(saved)
     payload = {
@@ -264,7 +270,7 @@ def save_model(path, saved: SavedModel) -> Path:
     return write_bytes_atomic(path, sio.dumps(payload))
 
 
-def load_model(path) -> SavedModel:
+def load_model(path: str | os.PathLike) -> SavedModel:
     """Loads a model written by `save_model`; nothing in the file is executed.
 
     Raises:

@@ -17,6 +17,7 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import KDTree
 
 from contactkit.common.validation import as_matrix, as_scalar, as_vector, check_range, finite_result
@@ -45,7 +46,7 @@ def finger_jacobian(theta1: float, theta2: float, l: float, d: float) -> np.ndar
     return finite_result(J, "l, d", "the Jacobian")
 
 
-def yoshikawa(J) -> float:
+def yoshikawa(J: ArrayLike) -> float:
     """Yoshikawa's manipulability sqrt(det(J Jᵀ)) (eq. 3).
 
     For the square planar Jacobian this equals |det J| = l·d·|sin θ₂|; the paper prints the
@@ -73,7 +74,7 @@ def yoshikawa(J) -> float:
     raise ValueError(f"J: the manipulability exceeds float range (log w = {log_w:.1f}), got {J!r}")
 
 
-def joint_limit_penalty(q, lower, upper, k: float) -> float:
+def joint_limit_penalty(q: ArrayLike, lower: ArrayLike, upper: ArrayLike, k: float) -> float:
     """Vahrenkamp's penalty P(θ) = 1 - exp(-k ∏_j (θ_j - l⁻_j)(l⁺_j - θ_j) / (l⁺_j - l⁻_j)²) (eq. 4).
 
     0 at any joint limit, tending to 1 mid-range as k grows. Angles measured just outside a limit
@@ -99,7 +100,7 @@ def joint_limit_penalty(q, lower, upper, k: float) -> float:
     return 1.0 - math.exp(-k * product)
 
 
-def grasp_matrix(p_c, theta_delta) -> np.ndarray:
+def grasp_matrix(p_c: ArrayLike, theta_delta: ArrayLike) -> np.ndarray:
     """Grasp matrix G (3, 4) of two point contacts with friction in the plane (eqs. 6-8).
 
     F_o = G f_c maps the contact forces [f_1x, f_1y, f_2x, f_2y] (each in its contact frame) to the
@@ -124,7 +125,7 @@ def grasp_matrix(p_c, theta_delta) -> np.ndarray:
     return np.hstack(blocks)  # eq. (8)
 
 
-def circle_fit_curvature(points) -> float:
+def circle_fit_curvature(points: ArrayLike) -> float:
     """Curvature 1/R (1/m) of the circle fitted to 2D points by Taubin's method (G. Taubin, IEEE
     PAMI 13(11), 1991; the SVD form of N. Chernov, Circular and Linear Regression, 2010, Sec. 5.9).
 
@@ -202,7 +203,7 @@ def _wrap(angle: float) -> float:
     return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
-def joint_angles_from_markers(proximal_pose, distal_pose, finger: FingerKinematics) -> np.ndarray:
+def joint_angles_from_markers(proximal_pose: ArrayLike, distal_pose: ArrayLike, finger: FingerKinematics) -> np.ndarray:
     """[θ₁, θ₂] (rad) of a finger from the planar poses of its proximal and distal markers."""
     prox = as_vector(proximal_pose, "proximal_pose", 3)
     dist = as_vector(distal_pose, "distal_pose", 3)
@@ -216,7 +217,9 @@ def _local(points: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
     return near if len(near) >= 3 else points[np.argsort(np.linalg.norm(points - centre, axis=1))[:3]]
 
 
-def contact_from_clouds(pad_cloud, object_cloud, tree: KDTree | None = None):
+def contact_from_clouds(
+    pad_cloud: ArrayLike, object_cloud: ArrayLike, tree: KDTree | None = None
+) -> tuple[np.ndarray, float]:
     """Contact estimate between a pad and the object: the closest pair of points of the two
     clouds found with a KD-tree over the object cloud (paper Sec. III-B). Returns the midpoint
     (2,) and the gap (m)."""
@@ -243,7 +246,12 @@ def _outward_normal(object_points: np.ndarray, object_centre: np.ndarray) -> np.
 
 
 def extract_mode_features(
-    markers: dict, object_cloud, pad_clouds: dict, fingers: dict, velocity_reference, params: MechanicsFeatureParams
+    markers: dict,
+    object_cloud: ArrayLike,
+    pad_clouds: dict,
+    fingers: dict,
+    velocity_reference: ArrayLike,
+    params: MechanicsFeatureParams,
 ) -> np.ndarray:
     """The 12-vector A of paper 002 from one camera frame.
 
@@ -285,7 +293,7 @@ def extract_mode_features(
     )
 
 
-def baseline_features(object_pose, velocity_reference) -> np.ndarray:
+def baseline_features(object_pose: ArrayLike, velocity_reference: ArrayLike) -> np.ndarray:
     """The prior work's 4 features [11]: object centre (m) and velocity reference."""
     pose = as_vector(object_pose, "object_pose", 3)
     v = as_vector(velocity_reference, "velocity_reference", 2)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from contactkit.common.validation import as_matrix, as_scalar, as_vector, finite_result
 
@@ -48,7 +49,9 @@ def _gauss_newton(points, c, radii, fit_radius: bool, iterations: int = 50):
     return c, R
 
 
-def fit_circle(points, radius: float | None = None, offsets=None, ahead=None) -> RimFit:
+def fit_circle(
+    points: ArrayLike, radius: float | None = None, offsets: ArrayLike | None = None, ahead: ArrayLike | None = None
+) -> RimFit:
     """The circle through `points` (k, 2) (m, world plane).
 
     The fit runs on coordinates scaled to a largest magnitude of 1 (circles scale with their

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from contactkit.common.validation import as_matrix, as_scalar, finite_result
 
@@ -42,7 +43,7 @@ class StiffnessFit:
 
 
 def fit_stiffness(
-    displacements, torques, *, min_displacement: float = np.deg2rad(0.5), k_min: float = 1e-6
+    displacements: ArrayLike, torques: ArrayLike, *, min_displacement: float = np.deg2rad(0.5), k_min: float = 1e-6
 ) -> StiffnessFit:
     """Identifies joint stiffness from m presses.
 

@@ -33,7 +33,7 @@ import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.framework import EventStatus, InputPort, LeafSystem, OutputPort
 
 from contactkit.common.planar import transform_points
 from contactkit.common.validation import as_index, as_positive_vector, as_scalar, check_choice
@@ -142,14 +142,14 @@ class ContactReportAdapter(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(self._report)},
         )
 
-    def hand_pose_measured_input(self):
+    def hand_pose_measured_input(self) -> InputPort:
         return self._pose_port
 
     def estimate_inputs(self):
         """The `contact_estimate_i` input ports, in order."""
         return list(self._estimate_ports)
 
-    def contact_report_output(self):
+    def contact_report_output(self) -> OutputPort:
         return self._out
 
     def _update(self, context, discrete_state):

@@ -16,7 +16,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_index, as_scalar, port_label
 from contactkit.systems.joint_encoder import encoder_noise
@@ -96,10 +96,10 @@ class ForceTorqueSensor(LeafSystem):
             "wrench_measured", 6, self._copy_out, prerequisites_of_calc={self.discrete_state_ticket(self._x)}
         )
 
-    def reaction_forces_input(self):
+    def reaction_forces_input(self) -> InputPort:
         return self._reactions
 
-    def wrench_measured_output(self):
+    def wrench_measured_output(self) -> OutputPort:
         return self._out
 
     def SetNoiseSeed(self, context, seed: int) -> None:

@@ -23,7 +23,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcm
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, OutputPort
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmSubscriberSystem
 from pydrake.systems.primitives import Demultiplexer, PassThrough
 
@@ -62,10 +62,10 @@ class ToolPoseFromPositions(LeafSystem):
         self._in = self.DeclareVectorInputPort("arm_positions", control_plant.num_positions())
         self._out = self.DeclareAbstractOutputPort(pose_name, lambda: AbstractValue.Make(RigidTransform()), self._calc)
 
-    def arm_positions_input(self):
+    def arm_positions_input(self) -> InputPort:
         return self._in
 
-    def pose_output(self):
+    def pose_output(self) -> OutputPort:
         return self._out
 
     def _calc(self, context, output):

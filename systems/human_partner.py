@@ -66,7 +66,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.random import rng_for
 from contactkit.common.validation import as_scalar, as_vector, check_choice
@@ -351,13 +351,13 @@ class HumanPartner(LeafSystem):
             "phase", 2, self._calc_phase, prerequisites_of_calc={self.discrete_state_ticket(self._x)}
         )
 
-    def box_state_input(self):
+    def box_state_input(self) -> InputPort:
         return self._box_port
 
-    def applied_spatial_force_output(self):
+    def applied_spatial_force_output(self) -> OutputPort:
         return self._force_out
 
-    def phase_output(self):
+    def phase_output(self) -> OutputPort:
         return self._phase_out
 
     @property

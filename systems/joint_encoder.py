@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_index, as_scalar, finite_port_value
 
@@ -77,10 +77,10 @@ class JointEncoder(LeafSystem):
         )
         self._n = n
 
-    def state_input(self):
+    def state_input(self) -> InputPort:
         return self._state_port
 
-    def joint_positions_measured_output(self):
+    def joint_positions_measured_output(self) -> OutputPort:
         return self._out
 
     def SetNoiseSeed(self, context, seed: int) -> None:

@@ -37,7 +37,7 @@ import numpy as np
 from drake import lcmt_drake_signal, lcmt_force_torque, lcmt_robot_state
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 from pydrake.systems.lcm import LcmPublisherSystem, LcmSubscriberSystem
 
 from contactkit.common.validation import as_scalar, as_vector, check_choice
@@ -143,10 +143,10 @@ class _FreshnessReceiver(LeafSystem):
             prerequisites_of_calc={self.time_ticket(), self.discrete_state_ticket(self._x)},
         )
 
-    def message_input(self):
+    def message_input(self) -> InputPort:
         return self._message
 
-    def fresh_output(self):
+    def fresh_output(self) -> OutputPort:
         return self._fresh
 
     def _state(self, context) -> np.ndarray:
@@ -223,10 +223,10 @@ class RobotStateReceiver(_FreshnessReceiver):
             "state", 2 * n, self._calc_state, prerequisites_of_calc=state_ticket
         )
 
-    def positions_output(self):
+    def positions_output(self) -> OutputPort:
         return self._positions
 
-    def state_output(self):
+    def state_output(self) -> OutputPort:
         return self._state_out
 
     def _values(self, message):
@@ -286,7 +286,7 @@ class ForceTorqueReceiver(_FreshnessReceiver):
             prerequisites_of_calc={self.discrete_state_ticket(self._x)},
         )
 
-    def wrench_measured_output(self):
+    def wrench_measured_output(self) -> OutputPort:
         return self._wrench
 
     def _values(self, message):
@@ -357,16 +357,17 @@ class SafeCommandPublisher(LeafSystem):
             lambda c, o: o.SetFromVector([0.0 if self._blocked(c) else 1.0]),  # pyright: ignore[reportArgumentType]
         )
 
-    def command_input(self):
+    def command_input(self) -> InputPort:
         return self._command
 
-    def measured_input(self):
+    def measured_input(self) -> InputPort | None:
+        """The measured joint positions the command is compared with (None without `max_deviation`)."""
         return self._measured
 
     def fresh_inputs(self):
         return list(self._fresh)
 
-    def commands_enabled_output(self):
+    def commands_enabled_output(self) -> OutputPort:
         return self._out
 
     def _blocked(self, context) -> str | None:
@@ -427,10 +428,10 @@ class VectorToSignal(LeafSystem):
             lambda c, o: o.set_value(signal_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))),  # pyright: ignore[reportArgumentType, reportAttributeAccessIssue]
         )
 
-    def values_input(self):
+    def values_input(self) -> InputPort:
         return self._in
 
-    def signal_output(self):
+    def signal_output(self) -> OutputPort:
         return self._out
 
 
@@ -459,10 +460,10 @@ class RobotStateSender(LeafSystem):
             ),
         )
 
-    def positions_input(self):
+    def positions_input(self) -> InputPort:
         return self._in
 
-    def robot_state_output(self):
+    def robot_state_output(self) -> OutputPort:
         return self._out
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -76,10 +76,10 @@ class PlanarPoseToTransform(LeafSystem):
             "hand_pose_measured", lambda: AbstractValue.Make(RigidTransform()), self._calc
         )
 
-    def planar_pose_input(self):
+    def planar_pose_input(self) -> InputPort:
         return self._in
 
-    def hand_pose_measured_output(self):
+    def hand_pose_measured_output(self) -> OutputPort:
         return self._out
 
     def _calc(self, context, output):
@@ -113,10 +113,10 @@ class ContactEstimateToVector(LeafSystem):
             lambda context, output: output.SetFromVector(self._in.Eval(context).to_vector()),  # pyright: ignore[reportAttributeAccessIssue]
         )
 
-    def contact_estimate_input(self):
+    def contact_estimate_input(self) -> InputPort:
         return self._in
 
-    def contact_estimate_vector_output(self):
+    def contact_estimate_vector_output(self) -> OutputPort:
         return self._out
 
 

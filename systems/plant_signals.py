@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 
 class BodyPoseOutput(LeafSystem):
@@ -47,10 +47,10 @@ class BodyPoseOutput(LeafSystem):
             prerequisites_of_calc={self._poses.ticket()},
         )
 
-    def body_poses_input(self):
+    def body_poses_input(self) -> InputPort:
         return self._poses
 
-    def pose_output(self):
+    def pose_output(self) -> OutputPort:
         return self._out
 
     def _calc(self, context, output):
@@ -111,10 +111,10 @@ class ContactGroundTruth(LeafSystem):
             prerequisites_of_calc={self._results.ticket()},
         )
 
-    def contact_results_input(self):
+    def contact_results_input(self) -> InputPort:
         return self._results
 
-    def contact_ground_truth_output(self):
+    def contact_ground_truth_output(self) -> OutputPort:
         return self._out
 
     def _calc(self, context, output):

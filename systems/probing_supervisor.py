@@ -41,7 +41,7 @@ import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, EventStatus, InputPort, LeafSystem, OutputPort
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 from contactkit.common.validation import as_scalar, as_vector
@@ -255,34 +255,34 @@ class ProbingSupervisor(LeafSystem):
         )
 
     # -- ports and state ----------------------------------------------------------------------
-    def joint_positions_measured_input(self):
+    def joint_positions_measured_input(self) -> InputPort:
         return self._q_port
 
-    def hand_pose_measured_input(self):
+    def hand_pose_measured_input(self) -> InputPort:
         return self._pose_port
 
-    def contact_report_input(self):
+    def contact_report_input(self) -> InputPort:
         return self._report_port
 
-    def V_WE_desired_output(self):
+    def V_WE_desired_output(self) -> OutputPort:
         return self._V_out
 
-    def finger_posture_commanded_output(self):
+    def finger_posture_commanded_output(self) -> OutputPort:
         return self._posture_out
 
-    def estimator_rearm_output(self):
+    def estimator_rearm_output(self) -> OutputPort:
         return self._rearm_out
 
-    def rest_posture_measured_output(self):
+    def rest_posture_measured_output(self) -> OutputPort:
         return self._rest_out
 
-    def phase_output(self):
+    def phase_output(self) -> OutputPort:
         return self._phase_out
 
-    def state_output(self):
+    def state_output(self) -> OutputPort:
         return self._state_out
 
-    def input_fault_output(self):
+    def input_fault_output(self) -> OutputPort:
         return self._fault_out
 
     def state(self, context):
