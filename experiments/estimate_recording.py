@@ -1,40 +1,39 @@
 """A Meshcat recording of a replayed log: the chain posed from the log, the estimate drawn on it.
 
 The model is drawn as the estimators read it (`make_chain_plant`: a free base welded at the world
-origin); every frame sets the joints from the log and draws
-the estimated contact point (red sphere) and the force on the chain (red arrow, `FORCE_SCALE`
-metres per newton), and, where the log carries the truth (`true_x`, `true_y` in B), the true contact
-point (green sphere). The camera looks down the joint axis at the chain (`frame_camera`). Saved as one
-self-contained HTML file, atomically.
+origin); every frame sets the joints from the log and draws the estimate with `ContactDrawing`
+(the estimated point and force on the chain in red) and, where the log carries the truth (`true_x`,
+`true_y` in B), the true contact point in green. The camera looks down the joint axis at the chain
+(`frame_camera`). Saved as one self-contained HTML file, atomically.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import Cylinder, Meshcat, MeshcatVisualizer, Rgba, Sphere
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.framework import DiagramBuilder
 
 from contactkit.common.files import write_text_atomic
 from contactkit.common.joint_log import JointLog
 from contactkit.estimators.chain import make_chain_plant
-from contactkit.systems.meshcat_views import frame_camera
+from contactkit.estimators.contact_estimate import ContactEstimate
+from contactkit.systems.meshcat_views import ContactDrawing, frame_camera
 
-FORCE_SCALE = 0.01  # m of arrow per N
-MAX_ARROW = 0.08  # m: longer forces are drawn at this length
 FRAMES_PER_SECOND = 30.0
-ESTIMATE_COLOUR = Rgba(0.85, 0.1, 0.1, 1.0)
-TRUTH_COLOUR = Rgba(0.1, 0.7, 0.2, 1.0)
 
 
-def _arrow_pose(origin_W: np.ndarray, force_W: np.ndarray) -> tuple[RigidTransform, float]:
-    """Pose of a z-axis cylinder from `origin_W` along `force_W`, and its length (m)."""
-    magnitude = float(np.linalg.norm(force_W))
-    length = min(FORCE_SCALE * magnitude, MAX_ARROW)
-    z = force_W / magnitude if magnitude > 0 else np.array([0.0, 0.0, 1.0])
-    R = RotationMatrix.MakeFromOneVector(z, 2)
-    # The arrow ends at the contact, pointing into the chain as the force does.
-    return RigidTransform(R, origin_W - 0.5 * length * z), length
+def _estimate(table: dict, k: int) -> ContactEstimate:
+    """Row k of the OUT.csv columns as the estimate it was."""
+    column = {name: table[name][k] for name in ("link", "distance", "x", "y", "fx", "fy", "residual", "confidence")}
+    return ContactEstimate(
+        None if column["link"] < 0 else int(column["link"]),
+        float(column["distance"]),
+        np.array([column["x"], column["y"]], dtype=float),
+        np.array([column["fx"], column["fy"]], dtype=float),
+        float(column["residual"]),
+        bool(table["determinate"][k]),
+        float(column["confidence"]),
+    )
 
 
 def write_estimate_recording(path, model: str, chain, log: JointLog, table: dict):
@@ -54,11 +53,8 @@ def write_estimate_recording(path, model: str, chain, log: JointLog, table: dict
     X_WB = plant.EvalBodyPoseInWorld(plant_context, plant.GetBodyByName(chain.base_name)) @ chain.X_PB
     joints = [plant.GetJointByName(name) for name in log.joint_names]
 
-    meshcat.SetObject("estimate/point", Sphere(0.003), ESTIMATE_COLOUR)
-    meshcat.SetObject("estimate/force", Cylinder(0.0015, 1.0), ESTIMATE_COLOUR)
-    has_truth = {"true_x", "true_y"} <= set(log.truth)
-    if has_truth:
-        meshcat.SetObject("truth/point", Sphere(0.003), TRUTH_COLOUR)
+    drawing = ContactDrawing(meshcat)
+    truth = (log.truth["true_x"], log.truth["true_y"]) if {"true_x", "true_y"} <= set(log.truth) else None
     reach = float(np.sum(chain.link_lengths))
     frame_camera(meshcat, X_WB @ np.array([0.5 * reach, 0.0, 0.0]), 0.8 * reach)
 
@@ -70,20 +66,8 @@ def write_estimate_recording(path, model: str, chain, log: JointLog, table: dict
         for joint, value in zip(joints, log.q[k]):
             joint.set_angle(plant_context, value)
         diagram.ForcedPublish(context)
-        visible = bool(table["determinate"][k])
-        meshcat.SetProperty("estimate", "visible", visible, t)
-        if visible:
-            point_W = X_WB @ np.array([table["x"][k], table["y"][k], 0.0])
-            force_W = X_WB.rotation() @ np.array([table["fx"][k], table["fy"][k], 0.0])
-            meshcat.SetTransform("estimate/point", RigidTransform(point_W), t)
-            X_arrow, length = _arrow_pose(point_W, force_W)
-            meshcat.SetTransform("estimate/force", X_arrow, t)
-            meshcat.SetProperty("estimate/force", "scale", [1.0, 1.0, max(length, 1e-4)], t)
-        if has_truth:
-            x, y = log.truth["true_x"][k], log.truth["true_y"][k]
-            meshcat.SetProperty("truth", "visible", bool(np.isfinite(x)), t)
-            if np.isfinite(x):
-                meshcat.SetTransform("truth/point", RigidTransform(X_WB @ np.array([x, y, 0.0])), t)
+        truth_W = None if truth is None else X_WB @ np.array([truth[0][k], truth[1][k], 0.0])
+        drawing.draw(t, X_WB, _estimate(table, k), truth_W)
     visualizer.StopRecording()
     visualizer.PublishRecording()
     return write_text_atomic(path, meshcat.StaticHtml())

@@ -167,8 +167,27 @@ def _plot_confusion(path, key, value):
     plt.close(fig)
 
 
-def record_collision_html(path, scenario, location) -> None:
-    """Runs one collision at `location` with Meshcat recording and saves the self-contained HTML."""
+def draw_closed_form_estimates(meshcat, record, stiffness, plane_height: float) -> None:
+    """Draws into `meshcat`'s active recording, at every sample of the collision `record`, the
+    reproduction's closed form (`closed_form_estimate`: the three fits, no link given, from the
+    measured rest posture with `stiffness`, N·m/rad) beside the true contact point
+    (`ContactDrawing`); the chain base B is at its recorded planar pose in the hand's plane, at
+    height `plane_height` (m)."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from contactkit.experiments.finger_methods import closed_form_estimate
+    from contactkit.systems.meshcat_views import ContactDrawing
+
+    drawing = ContactDrawing(meshcat)
+    for t, q, (x, y, theta), truth_W in zip(record.t, record.q, record.hand_pose, record.true_point_W_trajectory):
+        X_WB = RigidTransform(RotationMatrix.MakeZRotation(theta), [x, y, plane_height])
+        drawing.draw(t, X_WB, closed_form_estimate(q, record.q_rest, stiffness, None), truth_W)
+
+
+def record_collision_html(path, scenario, location, stiffness):
+    """Runs one collision at `location` with Meshcat recording, the closed form's estimate with
+    `stiffness` (the identified one, N·m/rad) drawn beside the true contact, and saves the
+    self-contained HTML; returns the collision's record."""
     from pydrake.geometry import Meshcat
 
     from contactkit.experiments.finger_protocol import CollisionTrial, FingerCollisionRunner
@@ -176,10 +195,12 @@ def record_collision_html(path, scenario, location) -> None:
     meshcat = Meshcat()
     runner = FingerCollisionRunner(scenario.station, scenario.protocol, meshcat=meshcat)
     meshcat.StartRecording()
-    runner.run(CollisionTrial(location.number, location.pole_y, "demo", 0))
+    record = runner.run(CollisionTrial(location.number, location.pole_y, "demo", 0))
+    draw_closed_form_estimates(meshcat, record, stiffness, scenario.station.hand_plane_height)
     meshcat.StopRecording()
     meshcat.PublishRecording()
     write_text_atomic(path, meshcat.StaticHtml())
+    return record
 
 
 def differences(results: dict, slid: float, gauge) -> str:
@@ -268,7 +289,7 @@ def write_report(
     for key, value in results.items():
         _plot_confusion(out / f"confusion_{key}.png", key, value)
     if record_meshcat:
-        record_collision_html(out / "collision.html", scenario, locations[4])
+        record_collision_html(out / "collision.html", scenario, locations[4], gauge.fit.k)
     half = shadow_finger.FOREARM_DIAMETER / 2
     lo, hi = covered_band(geometry, shadow_finger.EXPLORATORY_POSTURE, half)
     links = location_links(locations)

@@ -98,6 +98,9 @@ class ContactReportAdapter(LeafSystem):
         - contact_estimate_{num_estimates - 1}
         output_ports:
         - contact_report
+        - contact_estimate
+
+    `contact_estimate` is the estimate the report came from (for drawing it, `ContactEstimateVisual`).
 
     Args:
         knowledge: the bins that give a point its side.
@@ -141,6 +144,14 @@ class ContactReportAdapter(LeafSystem):
             lambda context, output: output.SetFromVector(context.get_discrete_state(self._report).get_value()),
             prerequisites_of_calc={self.discrete_state_ticket(self._report)},
         )
+        self._estimate_out = self.DeclareAbstractOutputPort(
+            "contact_estimate",
+            lambda: AbstractValue.Make(ContactEstimate.indeterminate()),
+            lambda context, output: output.set_value(
+                ContactEstimate.from_vector(context.get_discrete_state(self._source).get_value())
+            ),
+            prerequisites_of_calc={self.discrete_state_ticket(self._source)},
+        )
 
     def hand_pose_measured_input(self):
         return self._pose_port
@@ -151,6 +162,9 @@ class ContactReportAdapter(LeafSystem):
 
     def contact_report_output(self):
         return self._out
+
+    def contact_estimate_output(self):
+        return self._estimate_out
 
     def _update(self, context, discrete_state):
         estimate = self._best_estimate(context)

@@ -45,6 +45,7 @@ from contactkit.estimators.contact_estimator_system import planar_pose
 from contactkit.systems.collision_protocol import CollisionProtocol
 from contactkit.systems.contact_adapter import ContactReport, FingerKnowledge, add_contact_estimation
 from contactkit.systems.finger_station import X_HB, MakeFingerStation, SetFingerStationInitialState
+from contactkit.systems.meshcat_views import ContactEstimateVisual
 
 # Heading hold: the differential IK integrates the commanded ω exactly, so the heading barely drifts;
 # these only correct what the arm's servo lets slip.
@@ -435,7 +436,8 @@ def build_probing_demo(
 
     Exports, for whoever watches the loop (an evaluation, a logger), the station's
     `contact_ground_truth`, `finger_state_true` and `hand_pose_measured`, and the supervisor's
-    `state` as `supervisor_state`. Returns the Diagram with attributes `station`, `supervisor`,
+    `state` as `supervisor_state`. With `meshcat`, the adapter's estimate is drawn beside the
+    true contact (`ContactEstimateVisual`). Returns the Diagram with attributes `station`, `supervisor`,
     `estimators`, `adapter` and `scenario`.
     """
     builder = DiagramBuilder()
@@ -459,6 +461,11 @@ def build_probing_demo(
     for port in ("contact_ground_truth", "finger_state_true", "hand_pose_measured"):
         builder.ExportOutput(station.GetOutputPort(port), port)
     builder.ExportOutput(supervisor.state_output(), "supervisor_state")
+    if meshcat is not None:  # the estimate the supervisor acts on, beside the true contact
+        visual = builder.AddNamedSystem("contact_visual", ContactEstimateVisual(meshcat, X_HB))
+        builder.Connect(adapter.contact_estimate_output(), visual.contact_estimate_input())
+        builder.Connect(station.GetOutputPort("hand_pose_measured"), visual.hand_pose_measured_input())
+        builder.Connect(station.GetOutputPort("contact_ground_truth"), visual.contact_ground_truth_input())
     diagram = builder.Build()
     diagram.set_name(name)
     diagram.station, diagram.supervisor, diagram.adapter = station, supervisor, adapter

@@ -12,6 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from contactkit.common.validation import as_scalar
 from contactkit.controllers.precision_primitives import PrecisionManipulationPrimitive, RandomPrimitiveCommander
 from contactkit.estimators.mode_features import FEATURE_NAMES
+from contactkit.systems.meshcat_views import ModeMarkerVisual, frame_camera
 from contactkit.systems.mode_classifier_system import ModeClassifierSystem
 from contactkit.systems.mode_feature_system import MechanicsFeatureSystem
 from contactkit.systems.mode_supervisor import DropAvoidanceSupervisor
@@ -32,6 +33,26 @@ class SupervisorConfig:
     hold: float = 0.5
 
 
+# The recording's view of the manipulation plane (x-y, gravity along -y, the palm at y = 0): from
+# the front (+z), tilted so that the palm is at the top, on the middle of the grasp, 0.2 m away
+# (the hand spans about 10 cm). The predicted mode floats 4 cm below the object (radius <= 2 cm).
+CAMERA_TARGET, CAMERA_DISTANCE, CAMERA_DIRECTION = (0.0, -0.06, 0.0), 0.2, (0.0, -0.25, 1.0)
+MODE_MARKER_OFFSET = (0.0, -0.04, 0.0)
+
+
+def _draw_mode(builder, station, predictor, meshcat) -> None:
+    """Frames the camera on the grasp and, with a classifier, shows its predicted mode."""
+    frame_camera(meshcat, CAMERA_TARGET, CAMERA_DISTANCE, CAMERA_DIRECTION)
+    if predictor is None:
+        return
+    plant = station.GetSubsystemByName("plant")
+    marker = builder.AddNamedSystem(
+        "mode_marker", ModeMarkerVisual(meshcat, plant.GetBodyByName("object").index(), MODE_MARKER_OFFSET)
+    )
+    builder.Connect(predictor.GetOutputPort("manipulation_mode"), marker.manipulation_mode_input())
+    builder.Connect(station.GetOutputPort("body_poses"), marker.body_poses_input())
+
+
 def MakeModeDetectionDiagram(
     config: T42StationConfig,
     grasp: GraspState,
@@ -45,7 +66,8 @@ def MakeModeDetectionDiagram(
     kinematics give the PMPs' motor map; `pmp_speed` is the object speed (m/s) of a unit PMP.
     `classifier` is a fitted "rf" pipeline (needed for the supervisor) trained on the columns
     `feature_indices` of the 12 features. The PMP runs at the camera rate, like the paper's
-    vision-rate controller."""
+    vision-rate controller. With `meshcat` the camera is framed on the grasp and the predicted
+    mode drawn as a coloured marker (`ModeMarkerVisual`)."""
     as_scalar(pmp_speed, "pmp_speed", low=0.0)
     if supervisor is not None and classifier is None:
         raise ValueError("supervisor: needs a classifier to supervise with")
@@ -62,6 +84,7 @@ def MakeModeDetectionDiagram(
     builder.Connect(station.GetOutputPort("camera_observation"), features.GetInputPort("camera_observation"))
     builder.Connect(commander.GetOutputPort("velocity_reference"), features.GetInputPort("velocity_reference"))
     reference = commander.GetOutputPort("velocity_reference")
+    predictor = None
     if classifier is not None:
         indices = range(len(FEATURE_NAMES)) if feature_indices is None else feature_indices
         predictor = builder.AddNamedSystem(
@@ -76,6 +99,8 @@ def MakeModeDetectionDiagram(
             builder.Connect(reference, guard.GetInputPort("velocity_reference"))
             builder.Connect(predictor.GetOutputPort("manipulation_mode"), guard.GetInputPort("manipulation_mode"))
             reference = guard.GetOutputPort("velocity_reference_supervised")
+    if meshcat is not None:
+        _draw_mode(builder, station, predictor, meshcat)
     builder.Connect(reference, pmp.GetInputPort("velocity_reference"))
     builder.Connect(pmp.GetOutputPort("motor_velocity_command"), station.GetInputPort("motor_velocity_command"))
     diagram = builder.Build()
