@@ -1,15 +1,22 @@
 """`contactkit estimate`: contact estimates from a recorded joint log, one row per sample.
 
     contactkit estimate --log LOG --model MODEL --joints j1,j2,... --estimator NAME [--friction]
-                        [--stiffness k1,...] [--rest q1,...] [--pose-columns x,y,theta]
-                        [--record] --out OUT.csv
+                        [--training TRAINING.npz] [--stiffness k1,...] [--rest q1,...]
+                        [--pose-columns x,y,theta] [--record] --out OUT.csv
+    contactkit estimate --label INDEX.csv --model MODEL --joints j1,j2,... [--stiffness k1,...]
+                        [--rest q1,...] [--pose-columns x,y,theta] --out TRAINING.npz
 
 The log (`contactkit.common.joint_log`) is played through the same estimator system the simulated
 experiments run (`contactkit.systems.log_replay`), built for the robot in MODEL. OUT.csv has the
 columns `OUT_COLUMNS`: time (s), the link in contact (-1 for none), the distance along it (m), the
 contact point and the force on the chain in the chain base frame B (m, N), the method's residual,
-whether it placed the contact (1/0) and its confidence (NaN where the method gives none). Bad input
-— the log, the model, an option — ends with one line on stderr and exit status 2; only the
+whether it placed the contact (1/0) and its confidence (NaN where the method gives none).
+
+`--label` instead makes the empirical estimator's training set from labelled logs: INDEX.csv lists
+the logs with the contact location each was taken at (experiments.labelled_logs; the index.csv
+`--export-logs` writes is one), OUT the finger-collision dataset `--training` reads.
+
+Bad input — the log, the model, an option — ends with one line on stderr and exit status 2; only the
 standard library is imported to build the parser (`add_arguments`), as the CLI asks; OUT is written
 only when the whole run succeeded, atomically.
 """
@@ -44,13 +51,20 @@ def _name_list(text: str) -> list[str]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--log", type=Path, required=True, help="joint log: CSV with a header, or .npz")
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--log", type=Path, help="joint log: CSV with a header, or .npz")
+    source.add_argument(
+        "--label", type=Path, metavar="INDEX", help="make a training set: a CSV index of labelled logs (file,location)"
+    )
     parser.add_argument("--model", required=True, help="URDF or SDFormat file (a path or a package:// URL)")
     parser.add_argument("--joints", type=_name_list, required=True, help="the chain's joints, base to tip")
-    parser.add_argument("--estimator", choices=ESTIMATORS, required=True, help="which contact estimator")
+    parser.add_argument("--estimator", choices=ESTIMATORS, default=None, help="which contact estimator (with --log)")
     parser.add_argument("--friction", action="store_true", help="closed form: the force may be off the normal")
     parser.add_argument(
-        "--training", type=Path, default=None, help="empirical: a finger reproduction's collisions.npz to train on"
+        "--training",
+        type=Path,
+        default=None,
+        help="empirical: a training set to train on (collisions.npz of the finger reproduction, or --label's)",
     )
     parser.add_argument("--stiffness", type=_number_list, default=None, help="joint stiffness, N·m/rad")
     parser.add_argument("--rest", type=_number_list, default=None, help="rest posture, rad")
@@ -58,7 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--pose-columns", type=_name_list, default=None, help="log columns x,y,theta of the chain base's pose"
     )
     parser.add_argument("--record", action="store_true", help="also write OUT.html, a Meshcat recording")
-    parser.add_argument("--out", type=Path, required=True, help="the estimates, CSV")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="the estimates, CSV (with --label: the training set, .npz)"
+    )
 
 
 def load_chain(model: str, joints: list[str], stiffness=None, rest=None):
@@ -78,8 +94,8 @@ def load_chain(model: str, joints: list[str], stiffness=None, rest=None):
 
 def empirical_estimator(chain, training, rate: float):
     """The empirical estimator (cosine metric) trained on the `train` collisions of a finger
-    reproduction's dataset (`collisions.npz`); each location's point is the mean final true contact
-    of its training collisions, in its link's coordinates."""
+    collision dataset (a reproduction's `collisions.npz`, or `--label`'s); each location's point is
+    the mean final true contact of its training collisions, in its link's coordinates."""
     from collections import Counter
 
     import numpy as np
@@ -89,7 +105,10 @@ def empirical_estimator(chain, training, rate: float):
     from contactkit.experiments.finger_dataset import load_collisions
 
     if training is None:
-        raise EstimateInputError("--training: the empirical estimator needs a training dataset (collisions.npz)")
+        raise EstimateInputError(
+            "--training: the empirical estimator needs a training set (a finger reproduction's collisions.npz, "
+            "or one made by --label)"
+        )
     try:
         records, _ = load_collisions(training)
     except (DatasetError, FileNotFoundError) as err:
@@ -144,11 +163,35 @@ def estimates_table(t, rows) -> dict:
     return {"t": np.asarray(t, dtype=float), **{name: columns[name] for name in OUT_COLUMNS[1:]}}
 
 
+def label(args) -> Path:
+    """Writes the training set of `args.label` to `args.out`; raises LabelError or
+    EstimateInputError on bad input."""
+    from contactkit.experiments.labelled_logs import write_training_dataset
+
+    for option, given in (
+        ("--estimator", args.estimator),
+        ("--friction", args.friction),
+        ("--training", args.training),
+        ("--record", args.record),
+    ):
+        if given:
+            raise EstimateInputError(f"{option}: not used with --label (it makes a training set, not estimates)")
+    if args.out.suffix.lower() != ".npz":
+        raise EstimateInputError(f"--out: with --label, expected a .npz file, got {args.out}")
+    chain = load_chain(args.model, args.joints, args.stiffness, args.rest)  # checks the joints; the rest posture
+    return write_training_dataset(args.label, args.joints, args.pose_columns, chain.rest_posture, args.out)
+
+
 def run(args) -> Path:
-    """Runs the estimate; raises JointLogError, EstimateInputError or ValueError on bad input."""
+    """Runs the estimate (or, with --label, `label`); raises JointLogError, LabelError,
+    EstimateInputError or ValueError on bad input."""
     from contactkit.common.joint_log import read_joint_log, write_csv_atomic
     from contactkit.systems.log_replay import replay_log
 
+    if args.label is not None:
+        return label(args)
+    if args.estimator is None:
+        raise EstimateInputError(f"--estimator: required with --log (one of {', '.join(ESTIMATORS)})")
     if args.out.suffix.lower() != ".csv":
         raise EstimateInputError(f"--out: expected a .csv file, got {args.out}")
     if args.estimator in NEEDS_POSE and not args.pose_columns:

@@ -20,9 +20,11 @@ _SPLITS = ("train", "test", "demo")
 _NO_LINK = -2  # true_link / onset_link of a record without contact
 
 # Ground truth is NaN where there is no contact (finite=False); everything measured is finite.
+# A training set made from recorded logs (experiments.labelled_logs) does not know the pole's
+# place, the plant's true rest posture or stiffness: NaN there.
 FIELDS = {
     "location": FieldSpec("int", ("records",), low=0),
-    "pole_y": FieldSpec("float", ("records",)),
+    "pole_y": FieldSpec("float", ("records",), finite=False),
     "split": FieldSpec("int", ("records",), choices=tuple(range(len(_SPLITS)))),
     "index": FieldSpec("int", ("records",), low=0),
     "onset": FieldSpec("bool", ("records",)),
@@ -36,8 +38,8 @@ FIELDS = {
     "true_point_B": FieldSpec("float", ("records", 2), finite=False),
     "true_point_W": FieldSpec("float", ("records", 3), finite=False),
     "true_force_W": FieldSpec("float", ("records", 3), finite=False),
-    "true_rest": FieldSpec("float", ("records", "joints")),
-    "true_stiffness": FieldSpec("float", ("records", "joints"), low=0.0),
+    "true_rest": FieldSpec("float", ("records", "joints"), finite=False),
+    "true_stiffness": FieldSpec("float", ("records", "joints"), finite=False, low=0.0),
     "onset_link": FieldSpec("int", ("records",), low=_NO_LINK),
     "true_point_W_trajectory": FieldSpec("float", ("samples", 3), finite=False),
 }
