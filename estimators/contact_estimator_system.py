@@ -7,7 +7,9 @@ where declared, may be left unconnected: the chain's base is then fixed, at the 
 
 The estimate lives in discrete state as `ContactEstimate.to_vector()` and the abstract output is
 rebuilt from it: an abstract state would be deep-copied by Drake on every unrestricted update, which
-cost 200 µs per update. Subclasses declare their own tracking state and one periodic update.
+cost 200 µs per update. The vector itself is the `contact_estimate_vector` output, a state output
+port (computed by Drake, no Python call), for loggers. Subclasses declare their own tracking state
+and one periodic update.
 
 Re-arming: the estimators measure displacements from a rest posture, and some latch onto the first
 contact they see, so each new collision needs the new rest posture and a fresh start. A supervisor
@@ -116,6 +118,9 @@ class ContactEstimatorSystem(LeafSystem):
             self._calc_estimate,
             prerequisites_of_calc={self.discrete_state_ticket(self._estimate)},
         )
+        # The same estimate as its vector, straight from the state (no Python per evaluation):
+        # for loggers and publishers.
+        self._vector_out = self.DeclareStateOutputPort("contact_estimate_vector", self._estimate)
 
     def joint_positions_measured_input(self):
         return self._q_port
@@ -133,6 +138,10 @@ class ContactEstimatorSystem(LeafSystem):
 
     def contact_estimate_output(self):
         return self._out
+
+    def contact_estimate_vector_output(self):
+        """`contact_estimate` as `ContactEstimate.to_vector()` (9)."""
+        return self._vector_out
 
     def SetRestPosture(self, context, q_rest) -> None:
         """Sets the rest posture (rad) and forgets any contact seen so far."""

@@ -153,8 +153,9 @@ def MakeLogReplay(log: JointLog, estimator, rate: float):
     Args:
         log: the checked log; needs `pose` when the estimator has a `hand_pose_measured` input.
         estimator: a contact-estimator system (inputs `joint_positions_measured` and optionally
-            `hand_pose_measured`, output `contact_estimate`), updating at `rate` (from 0 or a
-            whole number of periods later), its hand-pose frame the chain base (X_HB identity).
+            `hand_pose_measured`, output `contact_estimate`, and `contact_estimate_vector` if it
+            has one, which is logged directly), updating at `rate` (from 0 or a whole number of
+            periods later), its hand-pose frame the chain base (X_HB identity).
         rate: the estimator's update rate (Hz), normally `log.mean_rate`.
 
     Returns (diagram, logger): the logger holds `ContactEstimate.to_vector()` rows, see
@@ -176,9 +177,13 @@ def MakeLogReplay(log: JointLog, estimator, rate: float):
         to_transform = builder.AddNamedSystem("hand_pose", PlanarPoseToTransform())
         builder.Connect(poses.get_output_port(), to_transform.planar_pose_input())
         builder.Connect(to_transform.hand_pose_measured_output(), estimator.GetInputPort("hand_pose_measured"))
-    to_vector = builder.AddNamedSystem("estimate_vector", ContactEstimateToVector())
-    builder.Connect(estimator.GetOutputPort("contact_estimate"), to_vector.contact_estimate_input())
-    logger = LogVectorOutput(to_vector.contact_estimate_vector_output(), builder, period)
+    if estimator.HasOutputPort("contact_estimate_vector"):  # a ContactEstimatorSystem: the state itself
+        vector = estimator.GetOutputPort("contact_estimate_vector")
+    else:
+        to_vector = builder.AddNamedSystem("estimate_vector", ContactEstimateToVector())
+        builder.Connect(estimator.GetOutputPort("contact_estimate"), to_vector.contact_estimate_input())
+        vector = to_vector.contact_estimate_vector_output()
+    logger = LogVectorOutput(vector, builder, period)
     diagram = builder.Build()
     diagram.set_name("log_replay")
     return diagram, logger

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from finger_push_run import RATE, estimator_systems, record_push
 from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
 
 from contactkit.common.joint_log import JointLogError, read_joint_log, write_csv_atomic
 from contactkit.estimators.stiffness_chain import StiffnessChainEstimator, solve_contact
@@ -355,3 +356,16 @@ def test_contactkit_estimate_empirical_trains_on_a_finger_dataset(tmp_path):
     last = np.genfromtxt(out, delimiter=",", names=True)[-1]
     assert last["determinate"] == 1 and last["link"] == records[2].true_link
     assert _estimate(*options[:4], "--training", tmp_path / "missing.npz", "--out", out.with_name("x.csv")) == 2
+
+
+def test_the_estimate_vector_output_is_the_estimate_as_a_vector(online_run):
+    _, q, _, online = online_run
+    k = int(np.argmax(online["closed_form"][:, 7]))  # a sample the closed form placed
+    estimator = StiffnessChainEstimator.from_chain(shadow_finger_chain(), RATE, friction=True)
+    simulator = Simulator(estimator)
+    context = simulator.get_mutable_context()
+    estimator.joint_positions_measured_input().FixValue(context, q[k])
+    simulator.AdvanceTo(1.5 / RATE)  # the first update, at one period
+    estimate = estimator.contact_estimate_output().Eval(context)
+    assert estimate.determinate  # the comparison is not of NaNs only
+    np.testing.assert_array_equal(estimator.contact_estimate_vector_output().Eval(context), estimate.to_vector())
