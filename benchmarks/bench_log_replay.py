@@ -4,7 +4,9 @@ Targets: a 10 000-sample log at 250 Hz (40 s of recording) through the closed fo
 least 50x faster than real time, through the model-based estimator at least 2x. The log is a
 simulated session in the finger station: the hand moves in and out of the pole, 4 cm/s, 0.9 s a
 cycle, so it holds about 44 collisions, each pushing 1.5 cm past first touch. Replay time
-includes building the replay diagram; the estimators' own construction is timed apart.
+includes building the replay diagram; the estimators' own construction is timed apart. Each
+replay runs `REPEATS` times with a fresh estimator and the fastest is reported, wall and CPU time
+apart (the least disturbed by other load on a shared machine), with the load average.
 """
 
 import os
@@ -30,6 +32,7 @@ from contactkit.systems.shadow_finger_chain import shadow_finger_chain
 SAMPLES = 10_000
 RATE = 250.0
 SPEED, HALF_CYCLE = 0.04, 0.45  # m/s, s
+REPEATS = 3
 
 
 def record_session(path: Path) -> Path:
@@ -72,16 +75,20 @@ def main():
     }
     for name, make in makers.items():
         started = time.perf_counter()
-        estimator = make()
+        make()
         figures[f"{name}_construction_s"] = time.perf_counter() - started
-        started, cpu = time.perf_counter(), time.process_time()
-        rows = replay_log(log, estimator, RATE)
-        wall = time.perf_counter() - started
-        figures[f"{name}_replay_s"] = wall
-        figures[f"{name}_real_time_factor"] = recorded / wall
-        figures[f"{name}_real_time_factor_cpu"] = recorded / (time.process_time() - cpu)
+        walls, cpus = [], []
+        for _ in range(REPEATS):
+            estimator = make()
+            started, cpu = time.perf_counter(), time.process_time()
+            rows = replay_log(log, estimator, RATE)
+            walls.append(time.perf_counter() - started)
+            cpus.append(time.process_time() - cpu)
+        figures[f"{name}_replay_s"] = min(walls)
+        figures[f"{name}_real_time_factor"] = recorded / min(walls)
+        figures[f"{name}_real_time_factor_cpu"] = recorded / min(cpus)
         figures[f"{name}_determinate_share"] = float(np.mean(rows[:, 7]))
-    figures["load_average_1min"] = os.getloadavg()[0]
+    figures["load_average_1min"], figures["load_average_5min"] = os.getloadavg()[:2]
     report("log_replay", figures)
 
 
