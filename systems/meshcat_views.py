@@ -30,7 +30,6 @@ from pydrake.systems.framework import LeafSystem
 
 from contactkit.common.validation import as_matrix, as_scalar, as_vector
 from contactkit.estimators.contact_estimate import ContactEstimate
-from contactkit.systems.mode_classifier_system import UNKNOWN
 from contactkit.systems.plant_signals import ContactTruth
 
 SKIN = Rgba(0.87, 0.68, 0.55, 1.0)
@@ -213,6 +212,9 @@ class ModeMarkerVisual(LeafSystem):
         self, meshcat: Meshcat, object_body_index, offset_W=(0.0, 0.0, 0.04), rate: float = 30.0, prefix: str = "mode"
     ):
         super().__init__()
+        # Here, not at the top: the module is imported by every station, the classifier's brings scikit-learn.
+        from contactkit.systems.mode_classifier_system import UNKNOWN
+
         self._meshcat = meshcat
         self._object = int(object_body_index)
         self._offset = as_vector(offset_W, "offset_W", 3)
