@@ -141,6 +141,9 @@ def test_the_adapter_takes_the_best_determinate_estimate_and_their_points_offset
     report = ContactReport(adapter.contact_report_output().Eval(context))
     assert report.link == near.link and report.offset == pytest.approx(sf.PHALANX_RADIUS)
     np.testing.assert_allclose([report.x, report.y], near.point, atol=1e-12)
+    chosen = adapter.contact_estimate_output().Eval(context)  # the estimate the report came from
+    assert (chosen.link, chosen.residual, chosen.determinate) == (near.link, 0.1, True)
+    np.testing.assert_array_equal(chosen.point, near.point)
     with pytest.raises(ValueError, match="num_estimates"):
         ContactReportAdapter(knowledge, 250.0, num_estimates=0)
 
