@@ -153,7 +153,7 @@ class ContactEstimateVisual(LeafSystem):
         meshcat: where to draw.
         X_HB: the chain base frame B in the hand frame H of `hand_pose_measured` (X_WH), as the
             estimator was given it.
-        rate: drawing rate (Hz), the recording's.
+        rate: drawing rate (Hz): every other frame of Meshcat's default 64 frames a second.
         prefix: the Meshcat path of the drawing.
     """
 
