@@ -3,9 +3,9 @@
 Runs the simulated force-gauge stiffness identification (Section V-C), the collision protocol at the
 10 contact locations (training and test sets, Sections VII-VIII) as a sweep of collision jobs
 (experiments/sweep.py: local processes or a Dask cluster, each job's records saved as a chunk),
-scores every method as Tables 3-6 do, runs the closed-loop demos, and writes `OUT/finger_contact/`:
-`metrics.json`, `report.md`, figures, the collision dataset, and with `--record` a Meshcat recording
-of one collision. The demos still run on local processes only and are not resumed.
+scores every method as Tables 3-6 do, runs the closed-loop demos (a sweep of demo jobs, their
+chunks beside the collisions'), and writes `OUT/finger_contact/`: `metrics.json`, `report.md`,
+figures, the collision dataset, and with `--record` a Meshcat recording of one collision.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from contactkit.experiments.finger_dataset import (
     collision_records,
     save_collisions,
 )
-from contactkit.experiments.finger_demos import run_finger_demos
+from contactkit.experiments.finger_demos import DEMO_VERSION, run_finger_demos
 from contactkit.experiments.finger_evaluation import (
     MethodOutput,
     histogram,
@@ -48,7 +48,7 @@ from contactkit.systems.shadow_finger_chain import shadow_finger_chain, shadow_f
 SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios" / "finger_contact.yaml"
 FOLDER = "finger_contact"
 COLLISIONS_CHUNK = "contactkit.finger_collisions_chunk"
-CHUNK_VERSIONS = {"collisions": VERSION}
+CHUNK_VERSIONS = {"collisions": VERSION, "demos": DEMO_VERSION}
 
 # Pole offset (m, in B) of the no-contact passes: 30 cm to the side of the finger.
 NO_CONTACT_POLE_Y = 0.3
@@ -218,8 +218,8 @@ def run(scenario: FingerContactScenario, out_dir, *, record: bool = False, setti
             avoidance_trials=scenario.avoidance_trials,
             cup_trials=scenario.cup_trials,
             side_only=(),
-            jobs=settings.jobs,  # its own local sweep (experiments/finger_demos.py), not yet on a cluster
-            progress=settings.progress,
+            scenario=scenario_to_dict(scenario),
+            settings=settings,
         )
     timing = {
         "collisions": len(records),

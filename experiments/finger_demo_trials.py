@@ -88,13 +88,14 @@ def finger_knowledge(stiffness, classifier=None, geometry: CompliantChain | None
 def train_empirical_classifier(
     station_scenario: FingerStationScenario,
     seed: int,
+    folder,
     per_location: int = 20,
     no_contact: int = 20,
-    jobs: int = 2,
-    progress: bool = True,
+    settings=None,
 ):
     """The cosine nearest-mean classifier, trained on collisions run with the existing protocol
-    (Section VII-A: 20 per location, plus no-contact passes)."""
+    (Section VII-A: 20 per location, plus no-contact passes) as a sweep whose chunks are saved in
+    `folder` (reusing those there; `settings`: experiments.sweep.SweepSettings)."""
     from contactkit.experiments.finger_contact import FingerContactScenario, plan_trials, run_collisions
     from contactkit.experiments.finger_methods import train_classifiers
 
@@ -104,10 +105,9 @@ def train_empirical_classifier(
         train_trials_per_location=per_location,
         test_trials_per_location=0,
         no_contact_trials=no_contact,
-        jobs=jobs,
     )
     locations = design_contact_locations(shadow_finger_chain(), shadow_finger.EXPLORATORY_POSTURE)
-    records = run_collisions(scenario, plan_trials(scenario, locations), progress)
+    records = run_collisions(scenario, plan_trials(scenario, locations), folder, settings)
     return train_classifiers(records)["cosine"]
 
 

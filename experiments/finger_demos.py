@@ -2,7 +2,9 @@
 
 `run_finger_demos` runs the obstacle-avoidance demo over random pole placements and the cup demo
 over random cup placements, once per contact estimator, with the same placements for every
-estimator (a paired comparison), in parallel over the cores (the trials:
+estimator (a paired comparison), as a sweep (experiments/sweep.py: local processes or a Dask
+cluster) whose jobs each run a few placements in one demo Diagram and save their outcomes as a
+chunk, so that an interrupted run resumes where it stopped (the trials:
 experiments.finger_demo_trials; how they are judged, from ground truth only:
 experiments.finger_demo_evaluation; the tables: experiments.finger_demo_report).
 
@@ -22,11 +24,12 @@ import dataclasses
 import time
 from pathlib import Path
 
-from joblib import Parallel, delayed
-from tqdm import tqdm
+import numpy as np
 
-from contactkit.common.files import write_json_atomic, write_text_atomic
+from contactkit.common.files import FieldSpec, write_json_atomic, write_text_atomic
+from contactkit.common.scenario import scenario_to_dict
 from contactkit.common.validation import as_index
+from contactkit.experiments.finger_dataset import VERSION as COLLISIONS_VERSION
 from contactkit.experiments.finger_demo_evaluation import summarise_avoidance, summarise_cup
 from contactkit.experiments.finger_demo_report import demos_markdown, record_demo_html
 from contactkit.experiments.finger_demo_trials import (
@@ -36,14 +39,42 @@ from contactkit.experiments.finger_demo_trials import (
     train_empirical_classifier,
 )
 from contactkit.experiments.force_gauge import ForceGaugeProtocol
+from contactkit.experiments.sweep import Chunk, ChunkStore, ResumeMismatch, SweepSettings, Task, run_sweep
 from contactkit.systems.collision_protocol import CollisionProtocol
 from contactkit.systems.contact_adapter import ESTIMATOR_KINDS
 from contactkit.systems.finger_station import FingerStationScenario
 
+FOLDER = "finger_demos"
+DEMO_CHUNK = "contactkit.finger_demo_chunk"
+DEMO_VERSION = 1
+DEMO_FIELDS = {"index": FieldSpec("int", (None,), low=0)}
+# The chunks a run of the demos alone writes: the classifier's training collisions and the trials.
+CHUNK_VERSIONS = {"collisions": COLLISIONS_VERSION, "demos": DEMO_VERSION}
 
-def _run_chunk(demo, station_scenario, kind, knowledge, side_only, placements):
+
+def demo_job(demo: str, station_scenario, kind: str, knowledge, side_only: bool, placements) -> Chunk:
+    """Runs `placements` of `demo` one after another in one demo Diagram (a trial's outcome
+    depends on its placement alone); the chunk holds their indices and, in its info, their outcomes."""
     runner = DemoTrialRunner(demo, station_scenario, kind, knowledge, side_only)
-    return [(demo, kind, side_only, runner.run(p)) for p in placements]
+    outcomes = [runner.run(p) for p in placements]
+    return Chunk({"index": np.array([p.index for p in placements], dtype=np.int64)}, {"outcomes": outcomes})
+
+
+def demo_tasks(placements: dict, station_scenario, knowledge, estimators, side_only, chunk: int) -> list[Task]:
+    """The demo jobs: per estimator (and its side-only variant), `chunk` placements each, keyed by
+    demo, estimator and first placement; the slow cup jobs first, so that the last jobs are short
+    and the workers finish together."""
+    tasks = []
+    for demo in ("cup_localisation", "obstacle_avoidance"):
+        for kind in estimators:
+            variants = (False, True) if demo == "obstacle_avoidance" and kind in side_only else (False,)
+            for variant in variants:
+                for i in range(0, len(placements[demo]), chunk):
+                    trials = placements[demo][i : i + chunk]
+                    key = f"demo_{demo}_{kind}{'_side_only' if variant else ''}_{i:05d}"
+                    args = (demo, station_scenario, kind, knowledge, variant, trials)
+                    tasks.append(Task(key, args, weight=len(trials)))
+    return tasks
 
 
 def run_finger_demos(
@@ -54,15 +85,16 @@ def run_finger_demos(
     record: bool,
     seed: int,
     *,
+    scenario: dict,
     avoidance_trials: int = 50,
     cup_trials: int = 20,
     estimators=ESTIMATOR_KINDS,
     side_only=("model_based", "empirical_cosine"),
-    jobs: int = 2,
     chunk: int = 5,
-    progress: bool = True,
+    settings: SweepSettings | None = None,
 ) -> dict:
-    """Both demos over seeded placements, per estimator.
+    """Both demos over seeded placements, per estimator, as a sweep whose chunks are saved in
+    `out_dir/chunks` (reusing those there).
 
     Args:
         station_scenario: the finger station (its stiffness draw and noise); the obstacle is set
@@ -70,15 +102,18 @@ def run_finger_demos(
         stiffness: the identified stiffness the estimators use (N·m/rad).
         classifier: the fitted cosine `NearestMeanContactClassifier`, or None to train one on
             collisions run with the protocol (20 per location) when "empirical_cosine" is asked for.
-        out_dir: where the Meshcat HTML recordings go (`obstacle_avoidance.html`,
+        out_dir: where the chunks go, and the Meshcat HTML recordings (`obstacle_avoidance.html`,
             `cup_localisation.html`, one model-based run of each) when `record`.
         record: write the recordings.
         seed: the placements' seed.
+        scenario: the run's scenario as plain data (it decides the stiffness, the classifier and
+            the placements): chunks made by another scenario or seed are refused.
         avoidance_trials, cup_trials: placements per estimator (50 and 20).
         estimators: the estimator kinds to run.
         side_only: the estimators whose avoidance also runs reporting only the side (the step a
             side alone requires, against the one a point allows).
-        jobs, chunk: worker processes, and trials per work item (one demo build each).
+        chunk: trials per job (one demo build each).
+        settings: where the jobs run (default: 2 local processes).
 
     Returns:
         {"obstacle_avoidance": {key: summary}, "cup_localisation": {key: summary},
@@ -89,43 +124,33 @@ def run_finger_demos(
     as_index(avoidance_trials, "avoidance_trials", 0, 100000)
     as_index(cup_trials, "cup_trials", 0, 100000)
     as_index(chunk, "chunk", 1, 100000)
+    settings = settings or SweepSettings()
     estimators = list(estimators)
     for kind in (*estimators, *side_only):
         if kind not in ESTIMATOR_KINDS:
             raise ValueError(f"estimators, side_only: expected kinds from {ESTIMATOR_KINDS}, got {kind!r}")
+    folder = Path(out_dir) / "chunks"
     if "empirical_cosine" in estimators and classifier is None:
-        classifier = train_empirical_classifier(station_scenario, seed, jobs=jobs, progress=progress)
+        classifier = train_empirical_classifier(station_scenario, seed, folder, settings=settings)
     knowledge = finger_knowledge(stiffness, classifier)
     geometry = knowledge.geometry
     placements = {
         "obstacle_avoidance": draw_placements("obstacle_avoidance", seed, avoidance_trials, geometry),
         "cup_localisation": draw_placements("cup_localisation", seed, cup_trials, geometry),
     }
-    work = []
-    for kind in estimators:
-        for variant in (False, True) if kind in side_only else (False,):
-            work += [
-                ("obstacle_avoidance", kind, variant, placements["obstacle_avoidance"][i : i + chunk])
-                for i in range(0, avoidance_trials, chunk)
-            ]
-        work += [
-            ("cup_localisation", kind, False, placements["cup_localisation"][i : i + chunk])
-            for i in range(0, cup_trials, chunk)
-        ]
-    total = sum(len(w[3]) for w in work)
-    # The slow cup trials first, so that the last work items are short and the cores finish together.
-    work.sort(key=lambda w: w[0] != "cup_localisation")
-    jobs_iter = Parallel(n_jobs=jobs, return_as="generator")(
-        delayed(_run_chunk)(demo, station_scenario, kind, knowledge, side_only, chunk_placements)
-        for demo, kind, side_only, chunk_placements in work
+    store = ChunkStore(
+        folder, schema=DEMO_CHUNK, version=DEMO_VERSION, scenario=scenario, seed=seed, fields=DEMO_FIELDS
     )
+    tasks = demo_tasks(placements, station_scenario, knowledge, estimators, side_only, chunk)
+    run_sweep(demo_job, tasks, store, settings, desc="demo trials", unit="trial")
     outcomes: dict = {}
-    with tqdm(total=total, desc="demo trials", unit="trial", disable=not progress) as bar:
-        for result in jobs_iter:
-            for demo, kind, side_only, outcome in result:
-                key = f"{kind}_side_only" if side_only else kind
-                outcomes.setdefault(demo, {}).setdefault(key, []).append(outcome)
-            bar.update(len(result))
+    for task in tasks:  # in a fixed order: the summaries' means do not depend on where jobs ran
+        demo, _, kind, _, variant, trials = task.args
+        saved = store.read(task.key)
+        if saved.arrays["index"].tolist() != [p.index for p in trials]:
+            raise ResumeMismatch(f"{store.path(task.key)}: holds other trials than this run plans")
+        key = f"{kind}_side_only" if variant else kind
+        outcomes.setdefault(demo, {}).setdefault(key, []).extend(saved.info["outcomes"])
     demos_seconds = time.perf_counter() - started
     results = {
         "obstacle_avoidance": {k: summarise_avoidance(v) for k, v in outcomes.get("obstacle_avoidance", {}).items()},
@@ -138,7 +163,7 @@ def run_finger_demos(
             if placements[demo]:
                 record_demo_html(out / f"{demo}.html", demo, station_scenario, kind, knowledge, placements[demo][0])
     results["timing"] = {
-        "trials": total,
+        "trials": sum(t.weight for t in tasks),
         "wall_time_s": demos_seconds,
         "total_wall_time_s": time.perf_counter() - started,
     }
@@ -174,16 +199,17 @@ class FingerDemosScenario:
     jobs: int = 2
 
 
-def run(scenario: FingerDemosScenario, out_dir, *, record: bool = False, progress: bool = True) -> Path:
+def run(scenario: FingerDemosScenario, out_dir, *, record: bool = False, settings: SweepSettings | None = None) -> Path:
     """Identifies the plant's stiffness with the simulated force gauge, trains the classifier on 20
-    collisions per location, runs both demos, and writes OUT_DIR/finger_demos/{demos.json,
-    demos.md} (and with `record` the recordings). Returns that folder."""
+    collisions per location, runs both demos (reusing the chunks in OUT_DIR/finger_demos/chunks),
+    and writes OUT_DIR/finger_demos/{demos.json, demos.md} (and with `record` the recordings).
+    Returns that folder."""
     from contactkit.experiments.finger_protocol import FingerCollisionRunner
     from contactkit.experiments.force_gauge import run_force_gauge
 
     as_index(scenario.jobs, "scenario.jobs", 1, 1024)
     scenario.station.seed = scenario.seed
-    out = Path(out_dir) / "finger_demos"
+    out = Path(out_dir) / FOLDER
     gauge = run_force_gauge(FingerCollisionRunner(scenario.station, scenario.protocol), scenario.force_gauge)
     results = run_finger_demos(
         scenario.station,
@@ -192,12 +218,12 @@ def run(scenario: FingerDemosScenario, out_dir, *, record: bool = False, progres
         out,
         record,
         scenario.seed,
+        scenario=scenario_to_dict(scenario),
         avoidance_trials=scenario.avoidance_trials,
         cup_trials=scenario.cup_trials,
         estimators=scenario.estimators,
         side_only=scenario.side_only,
-        jobs=scenario.jobs,
-        progress=progress,
+        settings=settings or SweepSettings(jobs=scenario.jobs),
     )
     write_text_atomic(out / "demos.md", results["markdown"])
     write_json_atomic(out / "demos.json", {k: v for k, v in results.items() if k != "markdown"})
@@ -210,6 +236,8 @@ def main(argv=None) -> Path:
     import argparse
 
     from contactkit.common.scenario import load_scenario
+    from contactkit.experiments.interruption import interruptible
+    from contactkit.experiments.run_folder import RunFolder
 
     parser = argparse.ArgumentParser(
         prog="python -m contactkit.experiments.finger_demos",
@@ -225,12 +253,23 @@ def main(argv=None) -> Path:
     parser.add_argument("--avoidance-trials", type=int, default=None, help="placements per estimator (default 50)")
     parser.add_argument("--cup-trials", type=int, default=None, help="placements per estimator (default 20)")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default 2)")
+    parser.add_argument("--cluster", default=None, metavar="ADDRESS", help="run the trials on a Dask scheduler")
+    parser.add_argument("--resume", action="store_true", help="continue an interrupted run in the same folder")
     args = parser.parse_args(argv)
     scenario = load_scenario(FingerDemosScenario, args.scenario, args.overrides)
     for name in ("seed", "avoidance_trials", "cup_trials", "jobs"):
         if getattr(args, name) is not None:
             setattr(scenario, name, getattr(args, name))
-    out = run(scenario, args.out, record=args.record)
+    settings = SweepSettings(jobs=scenario.jobs, cluster=args.cluster)
+    folder = RunFolder(
+        Path(args.out) / FOLDER,
+        scenario=scenario_to_dict(scenario),
+        seed=scenario.seed,
+        chunk_versions=CHUNK_VERSIONS,
+        resume=args.resume,
+    )
+    with folder, interruptible():
+        out = run(scenario, args.out, record=args.record, settings=settings)
     print((out / "demos.md").read_text())
     return out
 

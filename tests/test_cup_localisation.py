@@ -20,6 +20,7 @@ from contactkit.estimators.rim_fit import fit_circle
 from contactkit.experiments.finger_demo_report import record_demo_html
 from contactkit.experiments.finger_demo_trials import DemoTrialRunner, Placement, finger_knowledge
 from contactkit.experiments.finger_demos import run_finger_demos
+from contactkit.experiments.sweep import SweepSettings
 from contactkit.models import PACKAGE_DIR, ConfigureParser, cup, model_url
 from contactkit.models import shadow_finger as sf
 from contactkit.systems.cup_localisation import (
@@ -263,17 +264,19 @@ def test_a_reduced_demo_suite_runs(tmp_path):
         1,
         avoidance_trials=2,
         cup_trials=1,
+        scenario={"test": "reduced demo suite"},
         estimators=["closed_form"],
         side_only=(),
-        jobs=1,
-        progress=False,
+        settings=SweepSettings(jobs=1, progress=False),
     )
     assert set(results) == {"obstacle_avoidance", "cup_localisation", "timing", "markdown"}
     assert results["obstacle_avoidance"]["closed_form"]["trials"] == 2
     assert results["cup_localisation"]["closed_form"]["trials"] == 1
     for demo in ("obstacle_avoidance", "cup_localisation"):
         assert 0.0 <= results[demo]["closed_form"]["success_rate"] <= 100.0
-    assert "| `closed_form` |" in results["markdown"] and not list(tmp_path.iterdir())
+    assert "| `closed_form` |" in results["markdown"]
+    assert [p.name for p in tmp_path.iterdir()] == ["chunks"]  # one chunk per job, nothing else
+    assert len(list((tmp_path / "chunks").glob("demo_*.npz"))) == 2
     json.dumps({k: v for k, v in results.items() if k != "markdown"})  # machine-readable as it is
     assert results["timing"]["trials"] == 3 and not math.isnan(results["timing"]["wall_time_s"])
 

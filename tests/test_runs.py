@@ -1,6 +1,6 @@
 """The run engine: sweeps on local processes and on a Dask cluster give the same chunks, a killed
-worker is survived, a resumed collection equals an uninterrupted one, chunks tell their run, and
-one run owns its folder."""
+worker is survived, a resumed collection (T42 episodes, finger demo trials) equals an
+uninterrupted one, chunks tell their run, and one run owns its folder."""
 
 import json
 import os
@@ -14,10 +14,13 @@ import pytest
 
 from contactkit.common.scenario import scenario_to_dict
 from contactkit.experiments.cluster import disconnect_all
+from contactkit.experiments.finger_demos import DEMO_CHUNK, DEMO_VERSION, run_finger_demos
 from contactkit.experiments.mode_detection import ModeDetectionScenario
 from contactkit.experiments.mode_protocol import collect
 from contactkit.experiments.run_folder import RunFolder, RunFolderError
 from contactkit.experiments.sweep import Chunk, ChunkStore, ResumeMismatch, SweepSettings, Task
+from contactkit.models import shadow_finger as sf
+from contactkit.systems.finger_station import FingerStationScenario
 
 
 def _tiny_scenario(**changes) -> ModeDetectionScenario:
@@ -78,38 +81,91 @@ def test_chunks_of_another_seed_or_scenario_are_refused(local_collection, tmp_pa
     collect(_tiny_scenario(n_jobs=2), other, SweepSettings(jobs=1, progress=False))
 
 
+@pytest.fixture(scope="module")
+def dask_cluster():
+    """A Dask cluster of 2 worker processes on this machine; yields its scheduler's address."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        yield cluster.scheduler_address
+        disconnect_all()
+
+
 @pytest.mark.slow
-def test_a_dask_cluster_gives_the_local_result_and_survives_a_killed_worker(local_collection, tmp_path):
-    from distributed import Client, LocalCluster
+def test_a_dask_cluster_gives_the_local_result_and_survives_a_killed_worker(local_collection, dask_cluster, tmp_path):
+    from distributed import Client
 
     _, arrays, stats = local_collection
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        settings = SweepSettings(cluster=cluster.scheduler_address, progress=False)
-        on_cluster = collect(_tiny_scenario(), tmp_path / "cluster", settings)
-        _assert_same(on_cluster.arrays(), arrays)
-        assert on_cluster.stats == stats
+    settings = SweepSettings(cluster=dask_cluster, progress=False)
+    on_cluster = collect(_tiny_scenario(), tmp_path / "cluster", settings)
+    _assert_same(on_cluster.arrays(), arrays)
+    assert on_cluster.stats == stats
 
-        # Kill one worker as soon as the first chunk of a new run is saved; the scheduler reruns
-        # its task on a worker the nanny restarts.
-        with Client(cluster.scheduler_address) as client:
-            pids = list(client.run(os.getpid).values())
-        folder = tmp_path / "killed"
-        killed = []
+    # Kill one worker as soon as the first chunk of a new run is saved; the scheduler reruns
+    # its task on a worker the nanny restarts.
+    with Client(dask_cluster) as client:
+        pids = list(client.run(os.getpid).values())
+    folder = tmp_path / "killed"
+    killed = []
 
-        def kill_when_started():
-            deadline = time.monotonic() + 120
-            while time.monotonic() < deadline and not list(folder.glob("*.npz")):
-                time.sleep(0.05)
-            os.kill(pids[0], signal.SIGKILL)
-            killed.append(pids[0])
+    def kill_when_started():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not list(folder.glob("*.npz")):
+            time.sleep(0.05)
+        os.kill(pids[0], signal.SIGKILL)
+        killed.append(pids[0])
 
-        killer = threading.Thread(target=kill_when_started)
-        killer.start()
-        survived = collect(_tiny_scenario(), folder, settings)
-        killer.join()
-        assert killed
-        _assert_same(survived.arrays(), arrays)
-        disconnect_all()
+    killer = threading.Thread(target=kill_when_started)
+    killer.start()
+    survived = collect(_tiny_scenario(), folder, settings)
+    killer.join()
+    assert killed
+    _assert_same(survived.arrays(), arrays)
+
+
+def _demo_run(out_dir, settings: SweepSettings) -> tuple[dict, dict]:
+    """Two avoidance trials and one cup trial of SPC, one trial per job, into `out_dir`: the
+    per-trial outcomes of its chunks and the summaries, both without the wall times."""
+    results = run_finger_demos(
+        FingerStationScenario(),
+        sf.STIFFNESS,
+        None,
+        out_dir,
+        False,
+        3,
+        scenario={"test": "demo sweep"},
+        avoidance_trials=2,
+        cup_trials=1,
+        estimators=["spc"],
+        side_only=(),
+        chunk=1,
+        settings=settings,
+    )
+    store = ChunkStore(
+        out_dir / "chunks", schema=DEMO_CHUNK, version=DEMO_VERSION, scenario={"test": "demo sweep"}, seed=3
+    )
+    keys = sorted(p.stem for p in store.folder.glob("demo_*.npz"))
+    outcomes = {
+        k: [{n: v for n, v in o.items() if n != "wall_time_s"} for o in store.read(k).info["outcomes"]] for k in keys
+    }
+    summaries = {
+        demo: {kind: {n: v for n, v in m.items() if n != "wall_time_per_trial_s"} for kind, m in results[demo].items()}
+        for demo in ("obstacle_avoidance", "cup_localisation")
+    }
+    return outcomes, summaries
+
+
+@pytest.mark.slow
+def test_demo_trials_on_a_cluster_or_resumed_equal_the_local_run(dask_cluster, tmp_path):
+    local = _demo_run(tmp_path / "local", SweepSettings(jobs=1, progress=False))
+    assert len(local[0]) == 3 and all(len(o) == 1 for o in local[0].values())
+    assert local[1]["obstacle_avoidance"]["spc"]["trials"] == 2 and local[1]["cup_localisation"]["spc"]["trials"] == 1
+    assert _demo_run(tmp_path / "cluster", SweepSettings(cluster=dask_cluster, progress=False)) == local
+    # An interrupted run: one job's chunk was saved; the resumed run does the two others.
+    (tmp_path / "resumed" / "chunks").mkdir(parents=True)
+    first = sorted((tmp_path / "local" / "chunks").glob("demo_*.npz"))[0]
+    shutil.copy(first, tmp_path / "resumed" / "chunks" / first.name)
+    assert _demo_run(tmp_path / "resumed", SweepSettings(jobs=2, progress=False)) == local
 
 
 def test_a_chunk_tells_its_scenario_seed_and_version(tmp_path):
