@@ -23,6 +23,7 @@ from contactkit.experiments.finger_demo_trials import (
     finger_knowledge,
     train_empirical_classifier,
 )
+from contactkit.experiments.sweep import SweepSettings
 from contactkit.models import shadow_finger as sf
 from contactkit.systems.contact_adapter import ESTIMATOR_KINDS
 from contactkit.systems.finger_station import FingerStationScenario
@@ -30,7 +31,10 @@ from contactkit.systems.finger_station import FingerStationScenario
 
 def per_trial(figures, placements_per_demo: int = 3):
     scenario = FingerStationScenario()
-    classifier = train_empirical_classifier(scenario, 0, per_location=5, no_contact=5, progress=False)
+    with tempfile.TemporaryDirectory() as folder:
+        classifier = train_empirical_classifier(
+            scenario, 0, folder, per_location=5, no_contact=5, settings=SweepSettings(progress=False)
+        )
     knowledge = finger_knowledge(sf.STIFFNESS, classifier)
     for demo in ("obstacle_avoidance", "cup_localisation"):
         placements = draw_placements(demo, 0, placements_per_demo, knowledge.geometry)
