@@ -31,8 +31,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
-from contactkit.common.validation import as_scalar, as_vector
-from contactkit.controllers.differential_ik import saturate_spatial_velocity
+from contactkit.common.validation import as_scalar, as_vector, finite_result
+from contactkit.controllers.differential_ik import saturate_spatial_velocity_unchecked
 from contactkit.controllers.patch_contact import (
     min_corner_pressure,
     pressure_section_modulus,
@@ -238,12 +238,14 @@ class _WrenchToVelocityController(LeafSystem):
 
     def command_in_C(self, wrench) -> np.ndarray:
         """ξ_d = [v_d; ω_d] in C (m/s, rad/s): K_c·e_c, each part saturated to its speed limit."""
-        e = self.correction(wrench)
+        e = finite_result(self.correction(wrench), "wrench", "the correction")
         return self._command_from_correction(e)
 
     def _command_from_correction(self, e):
+        # Called with a finite e (`_update` checks it) and the limits the config validated: the
+        # per-call argument checks of saturate_spatial_velocity would only repeat those.
         c = self._config
-        V = saturate_spatial_velocity(
+        V = saturate_spatial_velocity_unchecked(
             np.concatenate([self._K_m * e[3:], self._K_f * e[:3]]), c.max_linear_speed, c.max_angular_speed
         )
         return np.concatenate([V[3:], V[:3]])
