@@ -85,13 +85,15 @@ class DemoGroundTruthRecorder(LeafSystem):
             record[PEAK_FORCE] = max(record[PEAK_FORCE], max(float(np.linalg.norm(p.force_W)) for p in truth.points))
         if self._avoidance and (truth.in_contact or np.isnan(record[TRUE_SIDE])):
             s = self._State(self._state_port.Eval(context))
+            # As ints: a numpy float compared with an IntEnum takes numpy's slow path (~10 µs each).
+            phase, stage = int(s.phase), int(s.stage)
             if (
                 truth.in_contact
-                and s.phase in (Phase.MOVE, Phase.FAILED)
-                and s.stage in (AvoidanceStage.SIDESTEP, AvoidanceStage.PASS)
+                and phase in (Phase.MOVE, Phase.FAILED)
+                and stage in (AvoidanceStage.SIDESTEP, AvoidanceStage.PASS)
             ):
                 record[TOUCHED] = 1.0
-            if s.phase == Phase.READ and np.isnan(record[TRUE_SIDE]):
+            if phase == Phase.READ and np.isnan(record[TRUE_SIDE]):
                 record[TRUE_SIDE] = self._true_side(context, truth)
         return record
 
