@@ -21,6 +21,7 @@ probes, which none of the single-contact models expects.
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 from pathlib import Path
 
@@ -236,8 +237,8 @@ def main(argv=None) -> Path:
     import argparse
 
     from contactkit.common.scenario import load_scenario
-    from contactkit.experiments.interruption import interruptible
-    from contactkit.experiments.run_folder import RunFolder
+    from contactkit.experiments.interruption import Interrupted, interruptible
+    from contactkit.experiments.run_folder import RunFolder, RunFolderError
 
     parser = argparse.ArgumentParser(
         prog="python -m contactkit.experiments.finger_demos",
@@ -268,8 +269,14 @@ def main(argv=None) -> Path:
         chunk_versions=CHUNK_VERSIONS,
         resume=args.resume,
     )
-    with folder, interruptible():
-        out = run(scenario, args.out, record=args.record, settings=settings)
+    try:
+        with folder, interruptible():
+            out = run(scenario, args.out, record=args.record, settings=settings)
+    except (RunFolderError, ResumeMismatch) as err:
+        parser.error(str(err))
+    except Interrupted as err:
+        print(f"{parser.prog}: interrupted by {err}; finished trials are kept in {folder.path}", file=sys.stderr)
+        raise SystemExit(err.exit_status) from None
     print((out / "demos.md").read_text())
     return out
 
