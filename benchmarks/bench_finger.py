@@ -120,7 +120,7 @@ def cpu_per_call(fn, repeat: int, warmup: int = 3) -> float:
 def spc_and_model_based_costs(figures):
     from pydrake.math import RigidTransform, RotationMatrix
 
-    from contactkit.estimators.model_based import ModelBasedEstimatorSystem
+    from contactkit.estimators.model_based import ModelBasedEstimator
     from contactkit.estimators.spc import SpcEstimator, spc_contact
     from contactkit.systems.finger_station import X_HB
     from contactkit.systems.shadow_finger_chain import shadow_finger_model_based
@@ -154,7 +154,7 @@ def spc_and_model_based_costs(figures):
     seconds = len(q_path) / rate
     systems = {
         "spc": lambda: SpcEstimator(geometry, record.q_rest, sf.STIFFNESS, X_HB, rate),
-        "model_based": lambda: ModelBasedEstimatorSystem(core, record.q_rest, X_HB, rate),
+        "model_based": lambda: ModelBasedEstimator(core, record.q_rest, X_HB, rate),
     }
     for name, make in systems.items():
         for key, value in _update_cost_in_diagram(make, q_path, X_WH, rate, seconds).items():

@@ -27,12 +27,13 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
-from contactkit.common.validation import as_scalar, as_vector
-from contactkit.controllers.differential_ik import saturate_spatial_velocity
+from contactkit.common.validation import as_scalar, as_vector, finite_result
+from contactkit.controllers.differential_ik import saturate_spatial_velocity_unchecked
 from contactkit.controllers.patch_contact import (
     min_corner_pressure,
     pressure_section_modulus,
@@ -53,7 +54,7 @@ def _check_wrench_args(f_c, m_c, n, f_min, f_max, mu_s):
     return f_c, m_c, n, f_min, f_max, mu_s
 
 
-def sp_correction(f_c, m_c, n, f_min, f_max, mu_s) -> np.ndarray:
+def sp_correction(f_c: ArrayLike, m_c: ArrayLike, n: ArrayLike, f_min: float, f_max: float, mu_s: float) -> np.ndarray:
     """e_c = [e_f; e_m] of Algorithm 1 (SP method), in C (N, N·m).
 
     Args:
@@ -78,7 +79,18 @@ def _finite_correction(e: np.ndarray, f_c, m_c) -> np.ndarray:
     return e
 
 
-def ep_correction(f_c, m_c, n, f_min, f_max, mu_s, mu_t, k_mb, l1, l2) -> np.ndarray:
+def ep_correction(
+    f_c: ArrayLike,
+    m_c: ArrayLike,
+    n: ArrayLike,
+    f_min: float,
+    f_max: float,
+    mu_s: float,
+    mu_t: float,
+    k_mb: float,
+    l1: float,
+    l2: float,
+) -> np.ndarray:
     """e_c = [e_f; e_m] of Algorithm 2 (EP method), in C (N, N·m).
 
     Args as `sp_correction`, and:
@@ -211,39 +223,41 @@ class _WrenchToVelocityController(LeafSystem):
         self._fault = self.DeclareVectorOutputPort(
             "input_fault",
             1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._V).get_value()[6]),
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._V).get_value()[6]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc=ticket,
         )
 
-    def wrench_measured_input(self):
+    def wrench_measured_input(self) -> InputPort:
         """[f_c; m_c] (N, N·m): the wrench the object exerts on the plate, about C, in C."""
         return self._wrench_port
 
-    def X_WC_input(self):
+    def X_WC_input(self) -> InputPort:
         """The pose of contact frame C in the world (RigidTransform)."""
         return self._pose_port
 
-    def V_WE_desired_output(self):
+    def V_WE_desired_output(self) -> OutputPort:
         """The commanded spatial velocity [ω; v] of C in the world (rad/s, m/s), saturated."""
         return self._out
 
-    def input_fault_output(self):
+    def input_fault_output(self) -> OutputPort:
         """1 while the last update saw a non-finite wrench or pose (and commanded zero), else 0."""
         return self._fault
 
-    def correction(self, wrench) -> np.ndarray:
+    def correction(self, wrench: ArrayLike) -> np.ndarray:
         """e_c (6, in C) for a measured wrench [f_c; m_c], as the controller computes it."""
         wrench = as_vector(wrench, "wrench", 6)
         return self._correction(wrench[:3], wrench[3:])
 
-    def command_in_C(self, wrench) -> np.ndarray:
+    def command_in_C(self, wrench: ArrayLike) -> np.ndarray:
         """ξ_d = [v_d; ω_d] in C (m/s, rad/s): K_c·e_c, each part saturated to its speed limit."""
-        e = self.correction(wrench)
+        e = finite_result(self.correction(wrench), "wrench", "the correction")
         return self._command_from_correction(e)
 
     def _command_from_correction(self, e):
+        # Called with a finite e (`_update` checks it) and the limits the config validated: the
+        # per-call argument checks of saturate_spatial_velocity would only repeat those.
         c = self._config
-        V = saturate_spatial_velocity(
+        V = saturate_spatial_velocity_unchecked(
             np.concatenate([self._K_m * e[3:], self._K_f * e[:3]]), c.max_linear_speed, c.max_angular_speed
         )
         return np.concatenate([V[3:], V[:3]])
@@ -257,7 +271,7 @@ class _WrenchToVelocityController(LeafSystem):
 
     def _update(self, context, discrete_state):
         wrench = np.asarray(self._wrench_port.Eval(context), dtype=float)
-        R_WC = self._pose_port.Eval(context).rotation().matrix()
+        R_WC = self._pose_port.Eval(context).rotation().matrix()  # pyright: ignore[reportAttributeAccessIssue]
         if not (np.isfinite(wrench).all() and np.isfinite(R_WC).all()):
             discrete_state.get_mutable_vector(self._V).SetFromVector(np.r_[np.zeros(6), 1.0])
             return

@@ -7,7 +7,9 @@ where declared, may be left unconnected: the chain's base is then fixed, at the 
 
 The estimate lives in discrete state as `ContactEstimate.to_vector()` and the abstract output is
 rebuilt from it: an abstract state would be deep-copied by Drake on every unrestricted update, which
-cost 200 µs per update. Subclasses declare their own tracking state and one periodic update.
+cost 200 µs per update. The vector itself is the `contact_estimate_vector` output, a state output
+port (computed by Drake, no Python call), for loggers. Subclasses declare their own tracking state
+and one periodic update.
 
 Re-arming: the estimators measure displacements from a rest posture, and some latch onto the first
 contact they see, so each new collision needs the new rest posture and a fresh start. A supervisor
@@ -25,9 +27,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.framework import Context, DiscreteStateIndex, EventStatus, InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_scalar, as_vector, finite_port_value, port_label
 from contactkit.estimators.contact_estimate import ContactEstimate
@@ -55,19 +58,19 @@ class Rearm:
         period, offset: the estimator's update period and first update time (s).
     """
 
-    def __init__(self, system: LeafSystem, num_joints: int, rest, period: float, offset: float):
+    def __init__(self, system: LeafSystem, num_joints: int, rest: DiscreteStateIndex, period: float, offset: float):
         self._system = system
         self._rest = rest
         self.rest_posture_port = system.DeclareVectorInputPort("rest_posture", num_joints)
         self.rearm_port = system.DeclareVectorInputPort("rearm", 1)
-        self._seen = system.DeclareDiscreteState(np.zeros(1))
+        self._seen = system.DeclareDiscreteState(np.zeros(1))  # pyright: ignore[reportArgumentType, reportCallIssue]
         system.DeclarePeriodicUnrestrictedUpdateEvent(period, offset, self._rearm_if_asked)
 
     def _rearm_if_asked(self, context, state):
         """When `rearm` has changed: the system's state as built, at the new rest posture."""
         if not self.rearm_port.HasValue(context):
             return EventStatus.DidNothing()
-        count = self.rearm_port.Eval(context)[0]
+        count = self.rearm_port.Eval(context)[0]  # pyright: ignore[reportIndexIssue]
         if count == context.get_discrete_state(self._seen).get_value()[0]:
             return EventStatus.DidNothing()
         system = self._system
@@ -96,7 +99,7 @@ class ContactEstimatorSystem(LeafSystem):
         with_hand_pose: declare the `hand_pose_measured` input (a RigidTransform X_WH).
     """
 
-    def __init__(self, num_joints: int, q_rest, rate: float, with_hand_pose: bool):
+    def __init__(self, num_joints: int, q_rest: ArrayLike, rate: float, with_hand_pose: bool):
         super().__init__()
         self._n = num_joints
         self._period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
@@ -107,37 +110,44 @@ class ContactEstimatorSystem(LeafSystem):
             if with_hand_pose
             else None
         )
-        self._rest = self.DeclareDiscreteState(as_vector(q_rest, "q_rest", num_joints))
+        self._rest = self.DeclareDiscreteState(as_vector(q_rest, "q_rest", num_joints))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._rearm = Rearm(self, num_joints, self._rest, self._period, self._first_update)
-        self._estimate = self.DeclareDiscreteState(ContactEstimate.indeterminate().to_vector())
+        self._estimate = self.DeclareDiscreteState(ContactEstimate.indeterminate().to_vector())  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._out = self.DeclareAbstractOutputPort(
             "contact_estimate",
             lambda: AbstractValue.Make(ContactEstimate.indeterminate()),
             self._calc_estimate,
             prerequisites_of_calc={self.discrete_state_ticket(self._estimate)},
         )
+        # The same estimate as its vector, straight from the state (no Python per evaluation):
+        # for loggers and publishers.
+        self._vector_out = self.DeclareStateOutputPort("contact_estimate_vector", self._estimate)
 
-    def joint_positions_measured_input(self):
+    def joint_positions_measured_input(self) -> InputPort:
         return self._q_port
 
-    def hand_pose_measured_input(self):
+    def hand_pose_measured_input(self) -> InputPort:
         if self._pose_port is None:
             raise RuntimeError(f"{type(self).__name__} {self.get_name()!r} has no hand_pose_measured input")
         return self._pose_port
 
-    def rest_posture_input(self):
+    def rest_posture_input(self) -> InputPort:
         return self._rearm.rest_posture_port
 
-    def rearm_input(self):
+    def rearm_input(self) -> InputPort:
         return self._rearm.rearm_port
 
-    def contact_estimate_output(self):
+    def contact_estimate_output(self) -> OutputPort:
         return self._out
 
-    def SetRestPosture(self, context, q_rest) -> None:
+    def contact_estimate_vector_output(self) -> OutputPort:
+        """`contact_estimate` as `ContactEstimate.to_vector()` (9)."""
+        return self._vector_out
+
+    def SetRestPosture(self, context: Context, q_rest: ArrayLike) -> None:
         """Sets the rest posture (rad) and forgets any contact seen so far."""
-        context.SetDiscreteState(int(self._rest), as_vector(q_rest, "q_rest", self._n))
-        context.SetDiscreteState(int(self._estimate), ContactEstimate.indeterminate().to_vector())
+        context.SetDiscreteState(int(self._rest), as_vector(q_rest, "q_rest", self._n))  # pyright: ignore[reportArgumentType]
+        context.SetDiscreteState(int(self._estimate), ContactEstimate.indeterminate().to_vector())  # pyright: ignore[reportArgumentType]
         self._forget(context)
 
     def _forget(self, context) -> None:
@@ -150,7 +160,10 @@ class ContactEstimatorSystem(LeafSystem):
 
     def _hand_pose(self, context) -> RigidTransform:
         """X_WH from `hand_pose_measured`, the identity when it is not connected (a fixed base)."""
-        return self._pose_port.Eval(context) if self._pose_port.HasValue(context) else _IDENTITY
+        port = self._pose_port
+        if port is None or not port.HasValue(context):
+            return _IDENTITY
+        return port.Eval(context)  # pyright: ignore[reportReturnType]
 
     def _rest_posture(self, context) -> np.ndarray:
         return context.get_discrete_state(self._rest).get_value()

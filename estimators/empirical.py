@@ -10,11 +10,14 @@ scikit-learn classifier; `EmpiricalContactEstimator` runs it on the joint-encode
 from __future__ import annotations
 
 import dataclasses
+import os
 import warnings
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector
+from pydrake.systems.framework import BasicVector, OutputPort
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -153,20 +156,20 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         self.metric = metric
         self.regularization = regularization
 
-    def fit(self, X, y):
+    def fit(self, X: ArrayLike, y: ArrayLike) -> NearestMeanContactClassifier:
         """Class means (and covariances) from displacements X (n_samples, n_features), labels y."""
         check_choice(self.metric, "metric", METRICS)
         alpha = as_scalar(self.regularization, "regularization", low=0.0, high=1.0)
-        X, y = validate_data(self, X, y, dtype=np.float64)
+        X, y = validate_data(self, X, y, dtype=np.float64)  # pyright: ignore[reportArgumentType]
         check_classification_targets(y)
         self.classes_, y_index = np.unique(y, return_inverse=True)
-        self.means_ = np.array([X[y_index == c].mean(axis=0) for c in range(len(self.classes_))])
+        self.means_ = np.array([X[y_index == c].mean(axis=0) for c in range(len(self.classes_))])  # pyright: ignore[reportAttributeAccessIssue, reportIndexIssue]
         precisions = None
         if self.metric == "mahalanobis":
             self._fit_covariances(X, y_index, alpha)
             precisions = self.precisions_
         own = _scores(X, self.means_, self.metric, precisions)[np.arange(len(y_index)), y_index]
-        self.concentration_ = _concentration(own, self.metric, X.shape[1])
+        self.concentration_ = _concentration(own, self.metric, X.shape[1])  # pyright: ignore[reportAttributeAccessIssue]
         return self
 
     def _fit_covariances(self, X, y_index, alpha: float) -> None:
@@ -208,21 +211,21 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         X = validate_data(self, X, reset=False, dtype=np.float64)
         return _scores(X, self.means_, self.metric, getattr(self, "precisions_", None))
 
-    def decision_function(self, X) -> np.ndarray:
+    def decision_function(self, X: ArrayLike) -> np.ndarray:
         """(n_samples, n_classes) scores, larger is nearer; (n_samples,) s₁ - s₀ for two classes."""
         scores = self._class_scores(X)
         return scores[:, 1] - scores[:, 0] if len(self.classes_) == 2 else scores
 
-    def predict_proba(self, X) -> np.ndarray:
+    def predict_proba(self, X: ArrayLike) -> np.ndarray:
         """(n_samples, n_classes) softmax(κ·scores), columns in the order of `classes_`."""
         return _probabilities(self._class_scores(X), self.concentration_)
 
-    def predict(self, X) -> np.ndarray:
+    def predict(self, X: ArrayLike) -> np.ndarray:
         """The label of the nearest class mean for each row of X."""
         scores = self._class_scores(X)
         return self.classes_[np.argmax(scores, axis=1)]
 
-    def save(self, path):
+    def save(self, path: str | os.PathLike) -> Path:
         """Writes the fitted model atomically to a versioned .npz (`load` reads it back)."""
         check_is_fitted(self)
         if self.classes_.dtype.kind not in "biuU":
@@ -232,7 +235,7 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         return save_dataset(path, arrays, schema=_SCHEMA, version=_VERSION, scenario=self.get_params(), seed=0)
 
     @classmethod
-    def load(cls, path) -> NearestMeanContactClassifier:
+    def load(cls, path: str | os.PathLike) -> NearestMeanContactClassifier:
         """A fitted classifier from a file written by `save`; raises DatasetError if it is not one."""
         arrays, header = load_dataset(path, schema=_SCHEMA, version=_VERSION)
         params = header.get("scenario")
@@ -252,7 +255,7 @@ class NearestMeanContactClassifier(ClassifierMixin, BaseEstimator):
         for name, value in arrays.items():
             setattr(model, name + "_", value)
         model.concentration_ = float(model.concentration_)
-        model.n_features_in_ = model.means_.shape[1]
+        model.n_features_in_ = model.means_.shape[1]  # pyright: ignore[reportAttributeAccessIssue]
         return model
 
 
@@ -320,7 +323,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
     def __init__(
         self,
         classifier: NearestMeanContactClassifier,
-        q_rest,
+        q_rest: ArrayLike,
         rate: float,
         chain: CompliantChain | None = None,
         location_points: dict | None = None,
@@ -339,7 +342,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
         self._precisions = None if precisions is None else np.array(precisions, dtype=float)
         self._concentration = float(classifier.concentration_)
         self._chain, self._points = self._check_locations(chain, location_points, n)
-        self._scores = self.DeclareDiscreteState(self._scores_of(np.zeros(n)))
+        self._scores = self.DeclareDiscreteState(self._scores_of(np.zeros(n)))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
         scores_ticket = {self.discrete_state_ticket(self._scores)}
         self._location_port = self.DeclareAbstractOutputPort(
@@ -359,7 +362,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
         classifier: NearestMeanContactClassifier,
         rate: float,
         location_points: dict,
-        rest_posture=None,
+        rest_posture: ArrayLike | None = None,
     ) -> EmpiricalContactEstimator:
         """The estimator of a chain (`rest_posture` defaults to the chain's)."""
         rest = chain.rest_posture if rest_posture is None else rest_posture
@@ -386,10 +389,10 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
             )
         return chain, points
 
-    def contact_location_output(self):
+    def contact_location_output(self) -> OutputPort:
         return self._location_port
 
-    def class_probabilities_output(self):
+    def class_probabilities_output(self) -> OutputPort:
         return self._probabilities_port
 
     def _scores_of(self, displacement: np.ndarray) -> np.ndarray:
@@ -409,7 +412,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
         if self._points is None or location == 0:
             return ContactEstimate.indeterminate(residual=residual)
         link, along, across = self._points[location]
-        origins, angles = self._chain.link_poses(q)
+        origins, angles = self._chain.link_poses(q)  # pyright: ignore[reportOptionalMemberAccess]
         u = np.array([np.cos(angles[link]), np.sin(angles[link])])
         point = origins[link] + along * u + across * np.array([-u[1], u[0]])
         confidence = _probabilities(scores[None, :], self._concentration)[0][winner]

@@ -49,7 +49,7 @@ from contactkit.estimators.contact_estimator_system import ContactEstimatorSyste
 # the round-off of coordinates of a metre, far below any sampling of the surface.
 _SAME_POINT = 1e-9
 
-__all__ = ["ModelBasedConfig", "ModelBasedContactEstimator", "ModelBasedEstimatorSystem", "make_chain_plant"]
+__all__ = ["ModelBasedConfig", "ModelBasedScorer", "ModelBasedEstimator", "make_chain_plant"]
 
 
 @dataclasses.dataclass
@@ -253,8 +253,8 @@ class _Outlines:
         # Per shape (its edges are consecutive): the distance to its closest edge and whether the
         # point is inside it; per link (its shapes are consecutive): the closest shape's gap.
         best = np.minimum.reduceat(dist, self.first_edge, axis=0)  # (H, N)
-        inside = ~np.logical_or.reduceat(outside, self.first_edge, axis=0) & self.closed[:, None]
-        r = self.radius[:, None]
+        inside = ~np.logical_or.reduceat(outside, self.first_edge, axis=0) & self.closed[:, None]  # pyright: ignore[reportArgumentType, reportCallIssue]
+        r = self.radius[:, None]  # pyright: ignore[reportArgumentType, reportCallIssue]
         signed = np.where(inside, -(best + r), best - r)
         gap = np.abs(signed)
         gaps = np.minimum.reduceat(gap, self.first_shape, axis=0)  # (n, N)
@@ -276,7 +276,7 @@ class _Outlines:
         return core + self.radius[h][:, None] * n, n, signed[h, cols], link, shared
 
 
-class ModelBasedContactEstimator:
+class ModelBasedScorer:
     """The pure core: static particles on a chain's collision outlines, scored against Δq.
 
     Args:
@@ -533,10 +533,10 @@ class ModelBasedContactEstimator:
 _Track = namedview("ModelBasedTrack", ["phase", "next_travel", "stored", "x0", "y0", "theta0", "step"])
 
 
-class ModelBasedEstimatorSystem(ContactEstimatorSystem):
+class ModelBasedEstimator(ContactEstimatorSystem):
     """The model-based estimator on the encoder stream and the hand pose.
 
-    Waits for contact onset (any joint more than `contact_threshold` from the rest posture), seeds
+    Waits for contact onset (any joint more than `onset_threshold` from the rest posture), seeds
     the particles on the chain's outline there, and whenever an instant is due (every
     `instant_spacing` of hand travel; with the hand still, every `instant_joint_change` of a
     joint, which places the particles anew: the obstacle moved) adds one instant's scores and
@@ -550,7 +550,7 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
 
     .. pydrake_system::
 
-        name: ModelBasedEstimatorSystem
+        name: ModelBasedEstimator
         input_ports:
         - joint_positions_measured
         - hand_pose_measured (optional)
@@ -562,21 +562,21 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         q_rest: the rest posture (rad); change it per trial with `SetRestPosture`.
         X_HB: pose of the chain base B in the hand frame H whose pose is input (m).
         rate: update rate (Hz).
-        contact_threshold: onset displacement (rad), 2° as paper 000 Section VII-A.
+        onset_threshold: onset displacement (rad), 2° as paper 000 Section VII-A.
         score_slices: how many updates score one instant (at least 1).
     """
 
     def __init__(
         self,
-        estimator: ModelBasedContactEstimator,
+        estimator: ModelBasedScorer,
         q_rest,
         X_HB: RigidTransform,
         rate: float,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         score_slices: int = 2,
     ):
-        if not isinstance(estimator, ModelBasedContactEstimator):
-            raise TypeError(f"estimator: expected a ModelBasedContactEstimator, got {type(estimator).__name__}")
+        if not isinstance(estimator, ModelBasedScorer):
+            raise TypeError(f"estimator: expected a ModelBasedScorer, got {type(estimator).__name__}")
         super().__init__(estimator._n, q_rest, rate, with_hand_pose=True)
         self.set_name("model_based_estimator")
         if isinstance(score_slices, bool) or not isinstance(score_slices, (int, np.integer)) or score_slices < 1:
@@ -586,15 +586,15 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         self._core = estimator
         self._N = estimator.num_particles
         self._X_HB = X_HB
-        self._threshold = as_scalar(contact_threshold, "contact_threshold", low=0.0)
+        self._threshold = as_scalar(onset_threshold, "onset_threshold", low=0.0)
         self._slices = int(score_slices)
         self._slice = -(-self._N // self._slices)  # particles per slice, rounded up
         c = estimator.config
-        self._track = self.DeclareDiscreteState(np.zeros(len(_Track.get_fields())))
-        self._q_last = self.DeclareDiscreteState(np.zeros(self._n))  # q at onset or the last instant
-        self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))
-        self._costs = self.DeclareDiscreteState(np.zeros(self._N))
-        self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))
+        self._track = self.DeclareDiscreteState(np.zeros(len(_Track.get_fields())))  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._q_last = self.DeclareDiscreteState(np.zeros(self._n))  # q at onset or the last instant  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._costs = self.DeclareDiscreteState(np.zeros(self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
+        self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
 
     @classmethod
@@ -606,18 +606,18 @@ class ModelBasedEstimatorSystem(ContactEstimatorSystem):
         stiffness=None,
         rest_posture=None,
         config: ModelBasedConfig | None = None,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         score_slices: int = 2,
-    ) -> ModelBasedEstimatorSystem:
+    ) -> ModelBasedEstimator:
         """The estimator of a chain; `X_HB` defaults to B's pose in the base body (`chain.X_PB`:
         the hand pose input is the base body's pose), `stiffness` and `rest_posture` to the
         chain's."""
         return cls(
-            ModelBasedContactEstimator(chain, stiffness, config),
+            ModelBasedScorer(chain, stiffness, config),
             chain.rest_posture if rest_posture is None else rest_posture,
             chain.X_PB if X_HB is None else X_HB,
             rate,
-            contact_threshold=contact_threshold,
+            onset_threshold=onset_threshold,
             score_slices=score_slices,
         )
 

@@ -109,7 +109,7 @@ def _solve_on_link(ox, oy, cos_p, sin_p, dq, k, p: int, friction: bool, length: 
         return math.nan, (math.nan, math.nan), math.sqrt(squared + sum(y * y for y in rhs)), False
     if friction:  # the sums written out (this runs at the encoder rate), in the same order
         for (a, b, c), y in zip(rows, rhs):
-            squared += (y - (a * x[0] + b * x[1] + c * x[2])) ** 2
+            squared += (y - (a * x[0] + b * x[1] + c * x[2])) ** 2  # pyright: ignore[reportGeneralTypeIssues]
     else:
         for (a, b), y in zip(rows, rhs):
             squared += (y - (a * x[0] + b * x[1])) ** 2
@@ -117,7 +117,7 @@ def _solve_on_link(ox, oy, cos_p, sin_p, dq, k, p: int, friction: bool, length: 
     if friction:
         force = (x[0], x[1])
         f_normal = x[0] * nx + x[1] * ny  # u_p × F
-        s = x[2] / f_normal if abs(f_normal) > 1e-12 else math.nan
+        s = x[2] / f_normal if abs(f_normal) > 1e-12 else math.nan  # pyright: ignore[reportGeneralTypeIssues]
     else:
         force = (x[0] * nx, x[0] * ny)
         s = x[1] / x[0] if abs(x[0]) > 1e-12 else math.nan
@@ -146,7 +146,7 @@ def _solve(q, q0, link_lengths, stiffness, link, friction, tolerance: float = 0.
             determinate = False  # joint p is not turned: the contact is not on link p
         if best is None or (determinate, -residual) > (best[3], -best[2]):
             best = (s, force, residual, determinate, p)
-    s, force, residual, determinate, p = best
+    s, force, residual, determinate, p = best  # pyright: ignore[reportGeneralTypeIssues]
     if (link is None and not determinate) or math.isnan(s):
         return ContactEstimate.indeterminate(None if link is None else p, residual)
     point = np.array([ox[p] + s * cos[p], oy[p] + s * sin[p]])
@@ -230,7 +230,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         rate: update rate (Hz), the encoders' rate.
         link: the link in contact if known (paper's setting), or None.
         friction: as in `solve_contact`.
-        contact_threshold: displacement (rad) that any joint must exceed to count as contact.
+        onset_threshold: displacement (rad) that any joint must exceed to count as contact.
         displacement_tolerance: as in `solve_contact` (rad); 1°, the encoders' precision of
             paper 000, Section III.
         joint_signs, joint_offsets: the chain's σ and β (`CompliantChain`), None for a chain
@@ -245,7 +245,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         rate: float,
         link=None,
         friction=False,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         displacement_tolerance: float = np.deg2rad(1.0),
         joint_signs=None,
         joint_offsets=None,
@@ -261,7 +261,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         self._k = as_positive_vector(stiffness, "stiffness", n)
         self._friction = bool(friction)
         self._link = None if link is None else as_index(link, "link", _min_link(self._friction), n - 1)
-        self._threshold = as_scalar(contact_threshold, "contact_threshold", low=0.0)
+        self._threshold = as_scalar(onset_threshold, "onset_threshold", low=0.0)
         self._tolerance = as_scalar(displacement_tolerance, "displacement_tolerance", low=0.0)
         self._signs = np.ones(n) if joint_signs is None else as_vector(joint_signs, "joint_signs", n)
         self._offsets = np.zeros(n) if joint_offsets is None else as_vector(joint_offsets, "joint_offsets", n)
@@ -277,7 +277,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         link=None,
         stiffness=None,
         rest_posture=None,
-        contact_threshold: float = np.deg2rad(2.0),
+        onset_threshold: float = np.deg2rad(2.0),
         displacement_tolerance: float = np.deg2rad(1.0),
     ) -> StiffnessChainEstimator:
         """The estimator of a chain; `stiffness` and `rest_posture` default to the chain's."""
@@ -288,7 +288,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
             rate,
             link=link,
             friction=friction,
-            contact_threshold=contact_threshold,
+            onset_threshold=onset_threshold,
             displacement_tolerance=displacement_tolerance,
             joint_signs=chain.joint_signs,
             joint_offsets=chain.joint_offsets,

@@ -88,13 +88,14 @@ def finger_knowledge(stiffness, classifier=None, geometry: CompliantChain | None
 def train_empirical_classifier(
     station_scenario: FingerStationScenario,
     seed: int,
+    folder,
     per_location: int = 20,
     no_contact: int = 20,
-    jobs: int = 2,
-    progress: bool = True,
+    settings=None,
 ):
     """The cosine nearest-mean classifier, trained on collisions run with the existing protocol
-    (Section VII-A: 20 per location, plus no-contact passes)."""
+    (Section VII-A: 20 per location, plus no-contact passes) as a sweep whose chunks are saved in
+    `folder` (reusing those there; `settings`: experiments.sweep.SweepSettings)."""
     from contactkit.experiments.finger_contact import FingerContactScenario, plan_trials, run_collisions
     from contactkit.experiments.finger_methods import train_classifiers
 
@@ -104,10 +105,9 @@ def train_empirical_classifier(
         train_trials_per_location=per_location,
         test_trials_per_location=0,
         no_contact_trials=no_contact,
-        jobs=jobs,
     )
     locations = design_contact_locations(shadow_finger_chain(), shadow_finger.EXPLORATORY_POSTURE)
-    records = run_collisions(scenario, plan_trials(scenario, locations), progress)
+    records = run_collisions(scenario, plan_trials(scenario, locations), folder, settings)
     return train_classifiers(records)["cosine"]
 
 
@@ -201,7 +201,7 @@ class DemoTrialRunner:
         self.demo = builder.AddNamedSystem("demo", loop)
         self.recorder = builder.AddNamedSystem(
             "ground_truth_recorder",
-            DemoGroundTruthRecorder(loop.supervisor, knowledge, scenario.time_step, demo == "obstacle_avoidance"),
+            DemoGroundTruthRecorder(loop.supervisor, knowledge, scenario.time_step, demo == "obstacle_avoidance"),  # pyright: ignore[reportAttributeAccessIssue]
         )
         for port in ("supervisor_state", "contact_ground_truth", "finger_state_true", "hand_pose_measured"):
             builder.Connect(loop.GetOutputPort(port), self.recorder.GetInputPort(port))
@@ -224,10 +224,10 @@ class DemoTrialRunner:
 
     def outcome(self, context) -> dict:
         """The trial's outcome (experiments.finger_demo_evaluation) at the end of a run in `context`."""
-        supervisor = self.demo.supervisor
+        supervisor = self.demo.supervisor  # pyright: ignore[reportAttributeAccessIssue]
         supervisor_context = supervisor.GetMyContextFromRoot(context)
         s = supervisor.state(supervisor_context)
-        record = self.recorder.record(self.recorder.GetMyContextFromRoot(context))
+        record = self.recorder.record(self.recorder.GetMyContextFromRoot(context))  # pyright: ignore[reportAttributeAccessIssue]
         if self.demo_name == "obstacle_avoidance":
             return avoidance_outcome(s, record)
         return cup_outcome(
@@ -235,8 +235,8 @@ class DemoTrialRunner:
             record,
             supervisor.rim_estimate_output().Eval(supervisor_context),
             supervisor.probe_points(supervisor_context),
-            self.demo.GetOutputPort("contact_ground_truth").Eval(self.demo.GetMyContextFromRoot(context)),
-            self.demo.scenario.pole_xy,
+            self.demo.GetOutputPort("contact_ground_truth").Eval(self.demo.GetMyContextFromRoot(context)),  # pyright: ignore[reportArgumentType]
+            self.demo.scenario.pole_xy,  # pyright: ignore[reportAttributeAccessIssue]
             supervisor.cup.cup_radius,
         )
 

@@ -100,6 +100,7 @@ def locations_markdown(locations) -> str:
 
 def _plot_locations(path, geometry, locations, bins):
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
 
     from contactkit.common.planar import outline
 
@@ -117,7 +118,7 @@ def _plot_locations(path, geometry, locations, bins):
     for loc in locations:
         ax.plot(100 * loc.point[0], 100 * loc.point[1], "o", color="tab:red")
         ax.annotate(str(loc.number), 100 * loc.point, textcoords="offset points", xytext=(6, -4))
-        ax.add_patch(plt.Circle((100 * loc.pole_x, 100 * loc.pole_y), 1.0, fill=False, color="tab:red", alpha=0.3))
+        ax.add_patch(Circle((100 * loc.pole_x, 100 * loc.pole_y), 1.0, fill=False, color="tab:red", alpha=0.3))
     ax.axhspan(-100 * r, 100 * r, color="tab:green", alpha=0.06, label="forearm band")
     ax.set_aspect("equal")
     ax.set_xlabel("x along the forearm axis (cm)")
@@ -139,7 +140,7 @@ def _plot_clusters(path, records):
             [np.rad2deg(r.displacement) for r in records if r.trial.location == location and r.trial.split == "test"]
         )
         if len(d):
-            ax.scatter(d[:, 3], d[:, 2], d[:, 1], s=6, color=cmap(location - 1), label=str(location))
+            ax.scatter(d[:, 3], d[:, 2], d[:, 1], s=6, color=cmap(location - 1), label=str(location))  # pyright: ignore[reportArgumentType]
     ax.set_xlabel("MF1 (deg)")
     ax.set_ylabel("MF2 (deg)")
     ax.set_zlabel("MF3 (deg)")
@@ -167,8 +168,27 @@ def _plot_confusion(path, key, value):
     plt.close(fig)
 
 
-def record_collision_html(path, scenario, location) -> None:
-    """Runs one collision at `location` with Meshcat recording and saves the self-contained HTML."""
+def draw_closed_form_estimates(meshcat, record, stiffness, plane_height: float) -> None:
+    """Draws into `meshcat`'s active recording, at every sample of the collision `record`, the
+    reproduction's closed form (`closed_form_estimate`: the three fits, no link given, from the
+    measured rest posture with `stiffness`, N·m/rad) beside the true contact point
+    (`ContactDrawing`); the chain base B is at its recorded planar pose in the hand's plane, at
+    height `plane_height` (m)."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from contactkit.experiments.finger_methods import closed_form_estimate
+    from contactkit.systems.meshcat_views import ContactDrawing
+
+    drawing = ContactDrawing(meshcat)
+    for t, q, (x, y, theta), truth_W in zip(record.t, record.q, record.hand_pose, record.true_point_W_trajectory):
+        X_WB = RigidTransform(RotationMatrix.MakeZRotation(theta), [x, y, plane_height])  # pyright: ignore[reportArgumentType, reportCallIssue]
+        drawing.draw(t, X_WB, closed_form_estimate(q, record.q_rest, stiffness, None), truth_W)
+
+
+def record_collision_html(path, scenario, location, stiffness):
+    """Runs one collision at `location` with Meshcat recording, the closed form's estimate with
+    `stiffness` (the identified one, N·m/rad) drawn beside the true contact, and saves the
+    self-contained HTML; returns the collision's record."""
     from pydrake.geometry import Meshcat
 
     from contactkit.experiments.finger_protocol import CollisionTrial, FingerCollisionRunner
@@ -176,10 +196,12 @@ def record_collision_html(path, scenario, location) -> None:
     meshcat = Meshcat()
     runner = FingerCollisionRunner(scenario.station, scenario.protocol, meshcat=meshcat)
     meshcat.StartRecording()
-    runner.run(CollisionTrial(location.number, location.pole_y, "demo", 0))
+    record = runner.run(CollisionTrial(location.number, location.pole_y, "demo", 0))
+    draw_closed_form_estimates(meshcat, record, stiffness, scenario.station.hand_plane_height)
     meshcat.StopRecording()
     meshcat.PublishRecording()
     write_text_atomic(path, meshcat.StaticHtml())
+    return record
 
 
 def differences(results: dict, slid: float, gauge) -> str:
@@ -268,7 +290,7 @@ def write_report(
     for key, value in results.items():
         _plot_confusion(out / f"confusion_{key}.png", key, value)
     if record_meshcat:
-        record_collision_html(out / "collision.html", scenario, locations[4])
+        record_collision_html(out / "collision.html", scenario, locations[4], gauge.fit.k)
     half = shadow_finger.FOREARM_DIAMETER / 2
     lo, hi = covered_band(geometry, shadow_finger.EXPLORATORY_POSTURE, half)
     links = location_links(locations)
@@ -325,7 +347,7 @@ def write_report(
             ),
             "",
         ]
-    sections += ["## Where and why we differ from the paper", "", differences(results, slid, gauge), ""]
+    sections += ["## Where and why we differ from the paper", "", differences(results, float(slid), gauge), ""]
     if extra_markdown:
         sections += [extra_markdown, ""]
     write_text_atomic(out / "report.md", "\n".join(sections))

@@ -32,7 +32,7 @@ from contactkit.experiments.sweep import SweepSettings
 from contactkit.systems.mode_labeller import MODES, LabelRules
 from contactkit.systems.mode_oracle import OracleThresholds
 from contactkit.systems.t42_mode_diagram import SupervisorConfig
-from contactkit.systems.t42_station import T42StationConfig
+from contactkit.systems.t42_station import T42StationScenario
 
 __all__ = ["EpisodeRunner", "ModeDetectionScenario", "collect", "next_batch", "record_episode", "run", "task_quotas"]
 
@@ -76,12 +76,12 @@ class ModeDetectionScenario:
             add metrics.json["ablation"] and its report section (`--ablation`,
             experiments/mode_ablation.py); the reproduction's own rows are unchanged.
         oracle: the ground truth's tolerances for the ablation (systems/mode_oracle.py).
-        n_jobs: worker processes.
+        jobs: worker processes.
     """
 
     seed: int = 2020
     fraction: float = 1.0
-    station: T42StationConfig = dataclasses.field(default_factory=T42StationConfig)
+    station: T42StationScenario = dataclasses.field(default_factory=T42StationScenario)
     train_quota: dict[str, int] = dataclasses.field(
         default_factory=lambda: {"normal": 1000, "drop": 1000, "stuck": 1000, "sliding": 500}
     )
@@ -109,7 +109,7 @@ class ModeDetectionScenario:
     supervisor: SupervisorConfig = dataclasses.field(default_factory=SupervisorConfig)
     ablation: bool = False
     oracle: OracleThresholds = dataclasses.field(default_factory=OracleThresholds)
-    n_jobs: int = 2
+    jobs: int = 2
 
 
 SCENARIO = ModeDetectionScenario
@@ -139,7 +139,7 @@ def check(scenario: ModeDetectionScenario) -> None:
     as_scalar(scenario.test_fraction_of_train, "test_fraction_of_train", low=0.0, low_inclusive=False)
     as_scalar(scenario.pmp_speed, "pmp_speed", low=0.0, low_inclusive=False)
     as_scalar(scenario.episode_time, "episode_time", low=0.0, low_inclusive=False)
-    for name in ("batch_episodes", "max_batch_episodes", "job_episodes", "max_episodes", "n_jobs"):
+    for name in ("batch_episodes", "max_batch_episodes", "job_episodes", "max_episodes", "jobs"):
         as_index(getattr(scenario, name), name, 1, 10**7)
     as_index(scenario.supervisor_episodes, "supervisor_episodes", 0, 10**6)
     if not isinstance(scenario.ablation, bool):
@@ -185,7 +185,7 @@ def run(scenario: ModeDetectionScenario, out_dir, *, record: bool = False, setti
     from contactkit.experiments.mode_report import PAPER, importance_figure, regions_figure, report_markdown
 
     check(scenario)
-    settings = settings or SweepSettings(jobs=scenario.n_jobs)
+    settings = settings or SweepSettings(jobs=scenario.jobs)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()

@@ -24,7 +24,7 @@ from contactkit.systems.t42_mode_diagram import MakeModeDetectionDiagram
 from contactkit.systems.t42_station import (
     OBJECTS,
     VARIANT_FINGERS,
-    T42StationConfig,
+    T42StationScenario,
     finger_kinematics,
     reset_to_grasp,
     settle_grasp,
@@ -48,7 +48,7 @@ class EpisodeRunner:
 
     def __init__(
         self,
-        station_config: T42StationConfig,
+        station_scenario: T42StationScenario,
         pmp_speed: float,
         rules: LabelRules,
         classifier=None,
@@ -57,12 +57,12 @@ class EpisodeRunner:
         meshcat=None,
         oracle=None,
     ):
-        self.config = station_config
+        self.scenario = station_scenario
         self.rules = rules
         self.supervised = supervisor is not None
-        self.grasp = settle_grasp(station_config)
+        self.grasp = settle_grasp(station_scenario)
         self.diagram = MakeModeDetectionDiagram(
-            station_config, self.grasp, pmp_speed, classifier, feature_indices, supervisor, meshcat
+            station_scenario, self.grasp, pmp_speed, classifier, feature_indices, supervisor, meshcat
         )
         self.station = self.diagram.GetSubsystemByName("station")
         self.fingers = finger_kinematics(self.station)
@@ -73,7 +73,7 @@ class EpisodeRunner:
         if oracle is not None:  # OracleThresholds: the ablation's ground truth (experiments/mode_ablation.py)
             from contactkit.experiments.mode_ablation import GroundTruthTap
 
-            rate = station_config.camera.rate
+            rate = station_scenario.camera.rate
             self.tap = GroundTruthTap(self.station, self.fingers, rules, oracle, rate, self.feature_params)
 
     def run(self, seed: int, episode: int, duration: float) -> dict:
@@ -82,13 +82,13 @@ class EpisodeRunner:
         d.SetDefaultContext(ctx)
         ctx.SetTime(0.0)
         reset_to_grasp(self.station, d.GetMutableSubsystemContext(self.station, ctx), self.grasp)
-        camera = self.station.GetSubsystemByName("camera")
-        camera.set_noise_stream(camera.GetMyMutableContextFromRoot(ctx), seed, episode)
+        camera = self.station.GetSubsystemByName("camera")  # pyright: ignore[reportAttributeAccessIssue]
+        camera.SetNoiseSeed(camera.GetMyMutableContextFromRoot(ctx), seed, episode)
         schedule = random_schedule(seed, episode, duration)
         commander = d.GetSubsystemByName("commander")
-        commander.set_schedule(commander.GetMyMutableContextFromRoot(ctx), schedule)
+        commander.set_schedule(commander.GetMyMutableContextFromRoot(ctx), schedule)  # pyright: ignore[reportAttributeAccessIssue]
         self.simulator.Initialize()
-        rate = self.config.camera.rate
+        rate = self.scenario.camera.rate
         labeller = ModeLabeller(self.rules, rate)
         reference_port = commander.GetOutputPort("velocity_reference")
         c_ctx = commander.GetMyContextFromRoot(ctx)
@@ -104,16 +104,16 @@ class EpisodeRunner:
             self.simulator.AdvanceTo(t)
             obs = obs_port.Eval(s_ctx)
             pose = None
-            if obs.object_visible:
-                pose = obs.markers["object"]
-                recent.append((obs.time, obs, reference_port.Eval(c_ctx).copy()))
+            if obs.object_visible:  # pyright: ignore[reportAttributeAccessIssue]
+                pose = obs.markers["object"]  # pyright: ignore[reportAttributeAccessIssue]
+                recent.append((obs.time, obs, reference_port.Eval(c_ctx).copy()))  # pyright: ignore[reportAttributeAccessIssue]
             if self.tap is not None:
                 self.tap.observe(s_ctx, recent, reference_port.Eval(c_ctx), schedule.segment_start(t))
-            tips = {s: obs.markers[f"{s}_distal"] for s in ("left", "right")}
-            for event in labeller.step(obs.time, pose, tips, schedule.segment_start(t)) if ended == "timeout" else []:
+            tips = {s: obs.markers[f"{s}_distal"] for s in ("left", "right")}  # pyright: ignore[reportAttributeAccessIssue]
+            for event in labeller.step(obs.time, pose, tips, schedule.segment_start(t)) if ended == "timeout" else []:  # pyright: ignore[reportAttributeAccessIssue]
                 chosen = next((f for f in recent if abs(f[0] - event.sample_time) < 1e-9), None)
                 if chosen is not None:
-                    features, baseline = observation_features(chosen[1], self.fingers, chosen[2], self.feature_params)
+                    features, baseline = observation_features(chosen[1], self.fingers, chosen[2], self.feature_params)  # pyright: ignore[reportGeneralTypeIssues]
                     samples.append((event.mode, features, baseline, event.sample_time))
                     if self.tap is not None:
                         truths.append(self.tap.features_at(event.sample_time, chosen[2]))
@@ -127,7 +127,7 @@ class EpisodeRunner:
             result["oracle_samples"], result["oracle_ended"] = self.tap.samples, self.tap.ended
         if self.supervised:
             guard = d.GetSubsystemByName("supervisor")
-            result["interventions"] = int(guard.GetOutputPort("interventions").Eval(guard.GetMyContextFromRoot(ctx))[0])
+            result["interventions"] = int(guard.GetOutputPort("interventions").Eval(guard.GetMyContextFromRoot(ctx))[0])  # pyright: ignore[reportIndexIssue]
         return result
 
 

@@ -166,7 +166,7 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
     or it has run `scenario.max_episodes`, saving the chunks in `folder` (and reusing the ones
     already there). A task stopped by the budget keeps what it found: its stats say per mode
     how many points it lacks ("shortfall"), so a long run ends in a result that says so."""
-    settings = settings or SweepSettings(jobs=scenario.n_jobs)
+    settings = settings or SweepSettings(jobs=scenario.jobs)
     store = ChunkStore(
         folder,
         schema=EPISODES_SCHEMA,
@@ -221,7 +221,7 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
                     picked.append(i)
             selection.append((job.key, np.asarray(picked, dtype=np.int64)))
             if oracle is not None:
-                oracle_selection.append((job.key, oracle.take(v, o, chunk)))
+                oracle_selection.append((job.key, oracle.take(v, o, chunk)))  # pyright: ignore[reportOptionalMemberAccess]
     stats = {
         f"{v}/{o}": {
             "episodes": s["next"],

@@ -16,7 +16,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_index, as_scalar, port_label
 from contactkit.systems.joint_encoder import encoder_noise
@@ -90,16 +90,16 @@ class ForceTorqueSensor(LeafSystem):
         self._alpha = low_pass_gain(config.cutoff_frequency, rate)
         self._reactions = self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
         # Discrete state: [filtered wrench (6), sample counter, seed].
-        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(6), [0.0, float(seed)]]))
+        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(6), [0.0, float(seed)]]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(1.0 / rate, 0.0, self._sample)
         self._out = self.DeclareVectorOutputPort(
             "wrench_measured", 6, self._copy_out, prerequisites_of_calc={self.discrete_state_ticket(self._x)}
         )
 
-    def reaction_forces_input(self):
+    def reaction_forces_input(self) -> InputPort:
         return self._reactions
 
-    def wrench_measured_output(self):
+    def wrench_measured_output(self) -> OutputPort:
         return self._out
 
     def SetNoiseSeed(self, context, seed: int) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_index, as_scalar, finite_port_value
 
@@ -69,7 +69,7 @@ class JointEncoder(LeafSystem):
         n = len(self._indices)
         self._state_port = self.DeclareVectorInputPort("state", num_positions + num_velocities)
         # Discrete state: [measured positions (n), sample counter, seed].
-        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(n), [0.0, float(seed)]]))
+        self._x = self.DeclareDiscreteState(np.concatenate([np.zeros(n), [0.0, float(seed)]]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._sample)
         self.DeclareInitializationDiscreteUpdateEvent(self._initial_sample)
         self._out = self.DeclareVectorOutputPort(
@@ -77,10 +77,10 @@ class JointEncoder(LeafSystem):
         )
         self._n = n
 
-    def state_input(self):
+    def state_input(self) -> InputPort:
         return self._state_port
 
-    def joint_positions_measured_output(self):
+    def joint_positions_measured_output(self) -> OutputPort:
         return self._out
 
     def SetNoiseSeed(self, context, seed: int) -> None:

@@ -37,7 +37,7 @@ import numpy as np
 from drake import lcmt_drake_signal, lcmt_force_torque, lcmt_robot_state
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 from pydrake.systems.lcm import LcmPublisherSystem, LcmSubscriberSystem
 
 from contactkit.common.validation import as_scalar, as_vector, check_choice
@@ -83,11 +83,13 @@ class LcmConfig:
     stale_timeout: float = 0.05
     max_command_deviation: float = 0.1
 
-    def check(self) -> None:
+    def validated(self) -> LcmConfig:
+        """Itself, once checked: raises ValueError naming the first field out of range."""
         check_choice(self.arm_command, "lcm.arm_command", ARM_COMMAND_KINDS)
         as_scalar(self.rate, "lcm.rate", low=0.0, low_inclusive=False)
         as_scalar(self.stale_timeout, "lcm.stale_timeout", low=0.0, low_inclusive=False)
         as_scalar(self.max_command_deviation, "lcm.max_command_deviation", low=0.0, low_inclusive=False)
+        return self
 
 
 def robot_state_message(names, positions, utime: int) -> lcmt_robot_state:
@@ -130,7 +132,7 @@ class _FreshnessReceiver(LeafSystem):
         self._message = self.DeclareAbstractInputPort(f"{channel or 'lcm'}_message", AbstractValue.Make(message_type()))
         # [value (size), previous value (size), stamp, previous stamp, arrival time, received]
         x0 = np.concatenate([initial, initial, [-1.0, -1.0, -np.inf, 0.0]])
-        self._x = self.DeclareDiscreteState(x0)
+        self._x = self.DeclareDiscreteState(x0)  # pyright: ignore[reportArgumentType, reportCallIssue]
         # From one period on, as every event here (see the module doc).
         period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
         self.DeclarePeriodicDiscreteUpdateEvent(period, period, self._update)
@@ -141,10 +143,10 @@ class _FreshnessReceiver(LeafSystem):
             prerequisites_of_calc={self.time_ticket(), self.discrete_state_ticket(self._x)},
         )
 
-    def message_input(self):
+    def message_input(self) -> InputPort:
         return self._message
 
-    def fresh_output(self):
+    def fresh_output(self) -> OutputPort:
         return self._fresh
 
     def _state(self, context) -> np.ndarray:
@@ -212,16 +214,19 @@ class RobotStateReceiver(_FreshnessReceiver):
         super().__init__(n, as_vector(initial, "initial", n), rate, stale_timeout, channel, lcmt_robot_state)
         state_ticket = {self.discrete_state_ticket(self._x)}
         self._positions = self.DeclareVectorOutputPort(
-            "positions", n, lambda c, o: o.SetFromVector(self._state(c)[:n]), prerequisites_of_calc=state_ticket
+            "positions",
+            n,
+            lambda c, o: o.SetFromVector(self._state(c)[:n]),  # pyright: ignore[reportArgumentType]
+            prerequisites_of_calc=state_ticket,
         )
         self._state_out = self.DeclareVectorOutputPort(
             "state", 2 * n, self._calc_state, prerequisites_of_calc=state_ticket
         )
 
-    def positions_output(self):
+    def positions_output(self) -> OutputPort:
         return self._positions
 
-    def state_output(self):
+    def state_output(self) -> OutputPort:
         return self._state_out
 
     def _values(self, message):
@@ -277,11 +282,11 @@ class ForceTorqueReceiver(_FreshnessReceiver):
         self._wrench = self.DeclareVectorOutputPort(
             "wrench_measured",
             6,
-            lambda c, o: o.SetFromVector(self._state(c)[:6]),
+            lambda c, o: o.SetFromVector(self._state(c)[:6]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._x)},
         )
 
-    def wrench_measured_output(self):
+    def wrench_measured_output(self) -> OutputPort:
         return self._wrench
 
     def _values(self, message):
@@ -343,37 +348,38 @@ class SafeCommandPublisher(LeafSystem):
         self._fresh = [self.DeclareVectorInputPort(f"fresh_{i}", 1) for i in range(num_fresh)]
         period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
         # [enabled at the last check (1/0)], kept to say once when commands stop and resume.
-        self._enabled = self.DeclareDiscreteState(np.zeros(1))
+        self._enabled = self.DeclareDiscreteState(np.zeros(1))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, period, self._update)
         self.DeclarePeriodicPublishEvent(period, period, self._publish)
         self._out = self.DeclareVectorOutputPort(
             "commands_enabled",
             1,
-            lambda c, o: o.SetFromVector([0.0 if self._blocked(c) else 1.0]),
+            lambda c, o: o.SetFromVector([0.0 if self._blocked(c) else 1.0]),  # pyright: ignore[reportArgumentType]
         )
 
-    def command_input(self):
+    def command_input(self) -> InputPort:
         return self._command
 
-    def measured_input(self):
+    def measured_input(self) -> InputPort | None:
+        """The measured joint positions the command is compared with (None without `max_deviation`)."""
         return self._measured
 
     def fresh_inputs(self):
         return list(self._fresh)
 
-    def commands_enabled_output(self):
+    def commands_enabled_output(self) -> OutputPort:
         return self._out
 
     def _blocked(self, context) -> str | None:
         """Why no command may leave now, or None."""
         for i, port in enumerate(self._fresh):
-            if port.Eval(context)[0] < 0.5:
+            if port.Eval(context)[0] < 0.5:  # pyright: ignore[reportIndexIssue]
                 return f"measurement {i} is stale (no new message within the timeout)"
         command = self._command.Eval(context)
-        if not np.isfinite(command).all():
+        if not np.isfinite(command).all():  # pyright: ignore[reportArgumentType, reportCallIssue]
             return "the command is not finite"
-        if self._measured is not None:
-            deviation = float(np.max(np.abs(command - self._measured.Eval(context))))
+        if self._measured is not None and self._max_deviation is not None:
+            deviation = float(np.max(np.abs(command - self._measured.Eval(context))))  # pyright: ignore[reportOperatorIssue]
             if deviation > self._max_deviation:
                 return f"the command is {deviation:.3g} rad from the measured position (limit {self._max_deviation})"
         return None
@@ -390,7 +396,7 @@ class SafeCommandPublisher(LeafSystem):
     def _publish(self, context):
         if self._blocked(context) is not None:
             return
-        command = np.clip(self._command.Eval(context), self._lower, self._upper)
+        command = np.clip(self._command.Eval(context), self._lower, self._upper)  # pyright: ignore[reportArgumentType, reportCallIssue]
         utime = int(round(context.get_time() * 1e6))
         if self._kind == "robot_state":
             message = robot_state_message(self._names, command, utime)
@@ -419,13 +425,13 @@ class VectorToSignal(LeafSystem):
         self._out = self.DeclareAbstractOutputPort(
             "lcmt_drake_signal",
             lambda: AbstractValue.Make(lcmt_drake_signal()),
-            lambda c, o: o.set_value(signal_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))),
+            lambda c, o: o.set_value(signal_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))),  # pyright: ignore[reportArgumentType, reportAttributeAccessIssue]
         )
 
-    def values_input(self):
+    def values_input(self) -> InputPort:
         return self._in
 
-    def signal_output(self):
+    def signal_output(self) -> OutputPort:
         return self._out
 
 
@@ -449,15 +455,15 @@ class RobotStateSender(LeafSystem):
         self._out = self.DeclareAbstractOutputPort(
             "lcmt_robot_state",
             lambda: AbstractValue.Make(lcmt_robot_state()),
-            lambda c, o: o.set_value(
-                robot_state_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))
+            lambda c, o: o.set_value(  # pyright: ignore[reportAttributeAccessIssue]
+                robot_state_message(self._names, self._in.Eval(c), int(round(c.get_time() * 1e6)))  # pyright: ignore[reportArgumentType, reportAttributeAccessIssue]
             ),
         )
 
-    def positions_input(self):
+    def positions_input(self) -> InputPort:
         return self._in
 
-    def robot_state_output(self):
+    def robot_state_output(self) -> OutputPort:
         return self._out
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -76,17 +76,17 @@ class PlanarPoseToTransform(LeafSystem):
             "hand_pose_measured", lambda: AbstractValue.Make(RigidTransform()), self._calc
         )
 
-    def planar_pose_input(self):
+    def planar_pose_input(self) -> InputPort:
         return self._in
 
-    def hand_pose_measured_output(self):
+    def hand_pose_measured_output(self) -> OutputPort:
         return self._out
 
     def _calc(self, context, output):
         x, y, theta = finite_port_value(self._in.Eval(context), "planar_pose")
         c, s = exact_cos_sin(theta)
         R = RotationMatrix(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
-        output.set_value(RigidTransform(R, [x, y, 0.0]))
+        output.set_value(RigidTransform(R, [x, y, 0.0]))  # pyright: ignore[reportArgumentType, reportCallIssue]
 
 
 class ContactEstimateToVector(LeafSystem):
@@ -110,13 +110,13 @@ class ContactEstimateToVector(LeafSystem):
         self._out = self.DeclareVectorOutputPort(
             "contact_estimate_vector",
             ContactEstimate.VECTOR_SIZE,
-            lambda context, output: output.SetFromVector(self._in.Eval(context).to_vector()),
+            lambda context, output: output.SetFromVector(self._in.Eval(context).to_vector()),  # pyright: ignore[reportAttributeAccessIssue]
         )
 
-    def contact_estimate_input(self):
+    def contact_estimate_input(self) -> InputPort:
         return self._in
 
-    def contact_estimate_vector_output(self):
+    def contact_estimate_vector_output(self) -> OutputPort:
         return self._out
 
 
@@ -153,8 +153,9 @@ def MakeLogReplay(log: JointLog, estimator, rate: float):
     Args:
         log: the checked log; needs `pose` when the estimator has a `hand_pose_measured` input.
         estimator: a contact-estimator system (inputs `joint_positions_measured` and optionally
-            `hand_pose_measured`, output `contact_estimate`), updating at `rate` (from 0 or a
-            whole number of periods later), its hand-pose frame the chain base (X_HB identity).
+            `hand_pose_measured`, output `contact_estimate`, and `contact_estimate_vector` if it
+            has one, which is logged directly), updating at `rate` (from 0 or a whole number of
+            periods later), its hand-pose frame the chain base (X_HB identity).
         rate: the estimator's update rate (Hz), normally `log.mean_rate`.
 
     Returns (diagram, logger): the logger holds `ContactEstimate.to_vector()` rows, see
@@ -174,11 +175,15 @@ def MakeLogReplay(log: JointLog, estimator, rate: float):
             )
         poses = builder.AddNamedSystem("hand_pose_log", TrajectorySource(_hold(log.pose, period, first)))
         to_transform = builder.AddNamedSystem("hand_pose", PlanarPoseToTransform())
-        builder.Connect(poses.get_output_port(), to_transform.planar_pose_input())
-        builder.Connect(to_transform.hand_pose_measured_output(), estimator.GetInputPort("hand_pose_measured"))
-    to_vector = builder.AddNamedSystem("estimate_vector", ContactEstimateToVector())
-    builder.Connect(estimator.GetOutputPort("contact_estimate"), to_vector.contact_estimate_input())
-    logger = LogVectorOutput(to_vector.contact_estimate_vector_output(), builder, period)
+        builder.Connect(poses.get_output_port(), to_transform.planar_pose_input())  # pyright: ignore[reportAttributeAccessIssue]
+        builder.Connect(to_transform.hand_pose_measured_output(), estimator.GetInputPort("hand_pose_measured"))  # pyright: ignore[reportAttributeAccessIssue]
+    if estimator.HasOutputPort("contact_estimate_vector"):  # a ContactEstimatorSystem: the state itself
+        vector = estimator.GetOutputPort("contact_estimate_vector")
+    else:
+        to_vector = builder.AddNamedSystem("estimate_vector", ContactEstimateToVector())
+        builder.Connect(estimator.GetOutputPort("contact_estimate"), to_vector.contact_estimate_input())  # pyright: ignore[reportAttributeAccessIssue]
+        vector = to_vector.contact_estimate_vector_output()  # pyright: ignore[reportAttributeAccessIssue]
+    logger = LogVectorOutput(vector, builder, period)
     diagram = builder.Build()
     diagram.set_name("log_replay")
     return diagram, logger

@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 
 class BodyPoseOutput(LeafSystem):
@@ -47,14 +47,14 @@ class BodyPoseOutput(LeafSystem):
             prerequisites_of_calc={self._poses.ticket()},
         )
 
-    def body_poses_input(self):
+    def body_poses_input(self) -> InputPort:
         return self._poses
 
-    def pose_output(self):
+    def pose_output(self) -> OutputPort:
         return self._out
 
     def _calc(self, context, output):
-        X_WB = self._poses.Eval(context)[self._index]
+        X_WB = self._poses.Eval(context)[self._index]  # pyright: ignore[reportIndexIssue]
         output.set_value(X_WB if self._X_BF is None else X_WB @ self._X_BF)
 
 
@@ -111,17 +111,17 @@ class ContactGroundTruth(LeafSystem):
             prerequisites_of_calc={self._results.ticket()},
         )
 
-    def contact_results_input(self):
+    def contact_results_input(self) -> InputPort:
         return self._results
 
-    def contact_ground_truth_output(self):
+    def contact_ground_truth_output(self) -> OutputPort:
         return self._out
 
     def _calc(self, context, output):
         results = self._results.Eval(context)
         points = []
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
+        for i in range(results.num_point_pair_contacts()):  # pyright: ignore[reportAttributeAccessIssue]
+            info = results.point_pair_contact_info(i)  # pyright: ignore[reportAttributeAccessIssue]
             a, b = int(info.bodyA_index()), int(info.bodyB_index())
             force_on_B = np.asarray(info.contact_force())
             if b in self._names:

@@ -19,6 +19,11 @@ wired to the estimators' `rearm` and `rest_posture` inputs, they take the new re
 forget what they saw, inside the Diagram. Once DONE or FAILED, every update asks the Simulator to
 stop (EventStatus.ReachedTermination), so `Simulator.AdvanceTo(t_max)` returns when the task ends.
 
+An update whose inputs are not finite (encoders, hand pose, or a contact report with NaN or inf
+outside its point) cannot be acted on: the supervisor then commands zero hand velocity, holds the
+posture command and the state machine where they are, and raises its `input_fault` flag until a
+finite input arrives, as the other controllers and supervisors do.
+
 `build_probing_demo` wires a station, the estimator(s) of a kind, the adapter and a supervisor
 into one Diagram. A constant `posture_drift` is added to the posture command on its way to the
 plant: the ±3° drift of the real hand (Section IV), hidden from the supervisor, which measures
@@ -36,15 +41,16 @@ import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import DiagramBuilder, EventStatus, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, EventStatus, InputPort, LeafSystem, OutputPort
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
-from contactkit.common.validation import as_scalar, as_vector, finite_port_value, port_label
+from contactkit.common.validation import as_scalar, as_vector
 from contactkit.controllers.planar_motion import velocity_toward_unchecked
 from contactkit.estimators.contact_estimator_system import planar_pose
 from contactkit.systems.collision_protocol import CollisionProtocol
 from contactkit.systems.contact_adapter import ContactReport, FingerKnowledge, add_contact_estimation
 from contactkit.systems.finger_station import X_HB, MakeFingerStation, SetFingerStationInitialState
+from contactkit.systems.meshcat_views import ContactEstimateVisual
 
 # Heading hold: the differential IK integrates the commanded ω exactly, so the heading barely drifts;
 # these only correct what the arm's servo lets slip.
@@ -69,7 +75,7 @@ class Phase(enum.IntEnum):
 @dataclasses.dataclass
 class ProbingConfig(CollisionProtocol):
     """Parameters of the probing state machine: the collision protocol's (`baseline_duration`,
-    `onset_threshold_deg`, `approach_speed`, `push_after_onset`: 0.1 s, 2°, 4 cm/s, 1.2 cm,
+    `onset_threshold`, `approach_speed`, `push_after_onset`: 0.1 s, 2°, 4 cm/s, 1.2 cm,
     Sections VI and VII-A) and these (SI units).
 
     Args:
@@ -116,17 +122,11 @@ class ProbingConfig(CollisionProtocol):
         return self
 
 
-def checked_report(value, system=None) -> ContactReport:
-    """A `contact_report` value as a ContactReport, raising on NaN or inf where a number must be
-    (only the point, x and y, may be NaN: a side-only or indeterminate report); the message names
-    the `system` reading it."""
-    report = ContactReport(np.array(value, dtype=float))
+def is_finite_report(report: ContactReport) -> bool:  # pyright: ignore[reportInvalidTypeForm]
+    """Whether a ContactReport holds numbers where it must: only its point, x and y, may be NaN
+    (a side-only or indeterminate report), and nothing may be infinite."""
     determinate, side, x, y, offset, link = report[:].tolist()
-    if not all(map(math.isfinite, (determinate, side, offset, link))) or math.isinf(x) or math.isinf(y):
-        raise ValueError(
-            f"{port_label('contact_report', system)}: expected finite values (NaN allowed only in x, y), got {report}"
-        )
-    return report
+    return all(map(math.isfinite, (determinate, side, offset, link))) and not (math.isinf(x) or math.isinf(y))
 
 
 def state_view(name: str, fields, blocks: dict[str, int]) -> type:
@@ -141,7 +141,7 @@ def state_view(name: str, fields, blocks: dict[str, int]) -> type:
         start += size
     attributes = {"blocks": slices}
     for block, sl in slices.items():
-        attributes[block] = property(
+        attributes[block] = property(  # pyright: ignore[reportArgumentType]
             lambda self, sl=sl: self._value[sl], lambda self, value, sl=sl: self._value.__setitem__(sl, value)
         )
     return type(name, (namedview(name, names),), attributes)
@@ -163,6 +163,7 @@ BASE_FIELDS = [
     "target_y",
     "target_speed",
     "guarded",
+    "input_fault",
 ]
 BASE_BLOCKS = {"rest": 4, "V": 6, "posture": 4, "posture_target": 4}
 
@@ -174,7 +175,7 @@ class Measurement(NamedTuple):
     q: np.ndarray
     pose: np.ndarray
     X_WH: RigidTransform
-    report: ContactReport
+    report: ContactReport  # pyright: ignore[reportInvalidTypeForm]
 
 
 class ProbingSupervisor(LeafSystem):
@@ -194,12 +195,14 @@ class ProbingSupervisor(LeafSystem):
         - rest_posture_measured
         - phase
         - state
+        - input_fault
 
     `V_WE_desired` is the hand frame H's spatial velocity [ω; v] in the world (rad/s, m/s),
     saturated at `config.move_speed`; `finger_posture_commanded` the four rest angles (rad);
     `estimator_rearm` the number of baselines so far (the estimators re-arm when it changes);
     `rest_posture_measured` the last baseline (rad); `phase` the current `Phase` (or a
-    subclass's); `state` the whole state vector, laid out as `self.State`.
+    subclass's); `state` the whole state vector, laid out as `self.State`; `input_fault` 1 while
+    the last update saw a non-finite input (and held), else 0.
 
     The default context is the start: BASELINE at time 0, the initial posture, no motion.
 
@@ -218,7 +221,7 @@ class ProbingSupervisor(LeafSystem):
         config.validated()
         self.config = config
         self._period = 1.0 / config.rate
-        self._threshold = np.deg2rad(config.onset_threshold_deg)
+        self._threshold = config.onset_threshold
         self.State = state_view(
             f"{type(self).__name__}State", BASE_FIELDS + list(extra_fields), {**BASE_BLOCKS, **(extra_blocks or {})}
         )
@@ -230,7 +233,7 @@ class ProbingSupervisor(LeafSystem):
         self._q_port = self.DeclareVectorInputPort("joint_positions_measured", 4)
         self._pose_port = self.DeclareAbstractInputPort("hand_pose_measured", AbstractValue.Make(RigidTransform()))
         self._report_port = self.DeclareVectorInputPort("contact_report", len(ContactReport.get_fields()))
-        self._x = self.DeclareDiscreteState(np.asarray(start[:]))
+        self._x = self.DeclareDiscreteState(np.asarray(start[:]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         blocks = self.State.blocks
         fields = {name: i for i, name in enumerate(self.State.get_fields())}
@@ -240,42 +243,48 @@ class ProbingSupervisor(LeafSystem):
         self._rest_out = self._declare_slice_output("rest_posture_measured", blocks["rest"])
         self._phase_out = self._declare_slice_output("phase", slice(fields["phase"], fields["phase"] + 1))
         self._state_out = self._declare_slice_output("state", slice(0, len(fields)))
+        self._fault_out = self._declare_slice_output(
+            "input_fault", slice(fields["input_fault"], fields["input_fault"] + 1)
+        )
 
     def _declare_slice_output(self, name: str, sl: slice):
         return self.DeclareVectorOutputPort(
             name,
             sl.stop - sl.start,
-            lambda context, output: output.SetFromVector(context.get_discrete_state(self._x).get_value()[sl]),
+            lambda context, output: output.SetFromVector(context.get_discrete_state(self._x).get_value()[sl]),  # pyright: ignore[reportArgumentType]
             prerequisites_of_calc={self.discrete_state_ticket(self._x)},
         )
 
     # -- ports and state ----------------------------------------------------------------------
-    def joint_positions_measured_input(self):
+    def joint_positions_measured_input(self) -> InputPort:
         return self._q_port
 
-    def hand_pose_measured_input(self):
+    def hand_pose_measured_input(self) -> InputPort:
         return self._pose_port
 
-    def contact_report_input(self):
+    def contact_report_input(self) -> InputPort:
         return self._report_port
 
-    def V_WE_desired_output(self):
+    def V_WE_desired_output(self) -> OutputPort:
         return self._V_out
 
-    def finger_posture_commanded_output(self):
+    def finger_posture_commanded_output(self) -> OutputPort:
         return self._posture_out
 
-    def estimator_rearm_output(self):
+    def estimator_rearm_output(self) -> OutputPort:
         return self._rearm_out
 
-    def rest_posture_measured_output(self):
+    def rest_posture_measured_output(self) -> OutputPort:
         return self._rest_out
 
-    def phase_output(self):
+    def phase_output(self) -> OutputPort:
         return self._phase_out
 
-    def state_output(self):
+    def state_output(self) -> OutputPort:
         return self._state_out
+
+    def input_fault_output(self) -> OutputPort:
+        return self._fault_out
 
     def state(self, context):
         """The state as a namedview on a copy (changing it changes nothing in `context`)."""
@@ -333,15 +342,20 @@ class ProbingSupervisor(LeafSystem):
 
     # -- the update -----------------------------------------------------------------------------------
     def _update(self, context, discrete_state):
-        q = finite_port_value(self._q_port.Eval(context), "joint_positions_measured", self)
+        q = np.array(self._q_port.Eval(context), dtype=float)
         X_WH = self._pose_port.Eval(context)
-        m = Measurement(q, planar_pose(X_WH, X_HB), X_WH, checked_report(self._report_port.Eval(context), self))
+        report = ContactReport(np.array(self._report_port.Eval(context), dtype=float))
         x = context.get_discrete_state(self._x).CopyToVector()
         s = self.State(x)
-        V = self._step(s, m, context.get_time())
-        s.V = 0.0 if V is None else V
+        if np.isfinite(q).all() and np.isfinite(X_WH.GetAsMatrix34()).all() and is_finite_report(report):  # pyright: ignore[reportAttributeAccessIssue]
+            V = self._step(s, Measurement(q, planar_pose(X_WH, X_HB), X_WH, report), context.get_time())  # pyright: ignore[reportArgumentType]
+            s.V = 0.0 if V is None else V
+            s.input_fault = 0.0
+        else:
+            s.V, s.input_fault = 0.0, 1.0  # hold: no motion, the posture command and the phase kept
         discrete_state.set_value(self._x, x)
-        if s.phase in (Phase.DONE, Phase.FAILED):
+        # int() first: a numpy float compared with an IntEnum takes the slow path (~10 µs each).
+        if int(s.phase) in (Phase.DONE, Phase.FAILED):
             return EventStatus.ReachedTermination(self, f"the task ended: {Phase(int(s.phase)).name}")
         return EventStatus.Succeeded()
 
@@ -413,7 +427,7 @@ class ProbingSupervisor(LeafSystem):
         return velocity_toward_unchecked(
             m.pose,
             (target_xy[0], target_xy[1], heading),
-            m.X_WH.rotation().matrix() @ X_HB.translation(),  # p_HB_W: B's offset from H, in the world
+            m.X_WH.rotation().matrix() @ X_HB.translation(),  # p_HB_W: B's offset from H, in the world  # pyright: ignore[reportOperatorIssue]
             speed,
             self.config.position_gain,
             MAX_ANGULAR_SPEED,
@@ -435,7 +449,8 @@ def build_probing_demo(
 
     Exports, for whoever watches the loop (an evaluation, a logger), the station's
     `contact_ground_truth`, `finger_state_true` and `hand_pose_measured`, and the supervisor's
-    `state` as `supervisor_state`. Returns the Diagram with attributes `station`, `supervisor`,
+    `state` as `supervisor_state`. With `meshcat`, the adapter's estimate is drawn beside the
+    true contact (`ContactEstimateVisual`). Returns the Diagram with attributes `station`, `supervisor`,
     `estimators`, `adapter` and `scenario`.
     """
     builder = DiagramBuilder()
@@ -444,11 +459,11 @@ def build_probing_demo(
         builder, station, estimator_kind, knowledge, supervisor.config.rate, side_only
     )
     builder.AddNamedSystem("supervisor", supervisor)
-    drift = builder.AddNamedSystem("posture_drift", ConstantVectorSource(np.zeros(4)))
+    drift = builder.AddNamedSystem("posture_drift", ConstantVectorSource(np.zeros(4)))  # pyright: ignore[reportArgumentType]
     posture = builder.AddNamedSystem("posture_with_drift", Adder(2, 4))
     builder.Connect(station.GetOutputPort("joint_positions_measured"), supervisor.joint_positions_measured_input())
     builder.Connect(station.GetOutputPort("hand_pose_measured"), supervisor.hand_pose_measured_input())
-    builder.Connect(adapter.contact_report_output(), supervisor.contact_report_input())
+    builder.Connect(adapter.contact_report_output(), supervisor.contact_report_input())  # pyright: ignore[reportAttributeAccessIssue]
     builder.Connect(supervisor.V_WE_desired_output(), station.GetInputPort("V_WE_desired"))
     builder.Connect(supervisor.finger_posture_commanded_output(), posture.get_input_port(0))
     builder.Connect(drift.get_output_port(), posture.get_input_port(1))
@@ -459,10 +474,15 @@ def build_probing_demo(
     for port in ("contact_ground_truth", "finger_state_true", "hand_pose_measured"):
         builder.ExportOutput(station.GetOutputPort(port), port)
     builder.ExportOutput(supervisor.state_output(), "supervisor_state")
+    if meshcat is not None:  # the estimate the supervisor acts on, beside the true contact
+        visual = builder.AddNamedSystem("contact_visual", ContactEstimateVisual(meshcat, X_HB))
+        builder.Connect(adapter.contact_estimate_output(), visual.contact_estimate_input())  # pyright: ignore[reportAttributeAccessIssue]
+        builder.Connect(station.GetOutputPort("hand_pose_measured"), visual.hand_pose_measured_input())  # pyright: ignore[reportAttributeAccessIssue]
+        builder.Connect(station.GetOutputPort("contact_ground_truth"), visual.contact_ground_truth_input())  # pyright: ignore[reportAttributeAccessIssue]
     diagram = builder.Build()
     diagram.set_name(name)
-    diagram.station, diagram.supervisor, diagram.adapter = station, supervisor, adapter
-    diagram.estimators, diagram.scenario = estimators, scenario
+    diagram.station, diagram.supervisor, diagram.adapter = station, supervisor, adapter  # pyright: ignore[reportAttributeAccessIssue]
+    diagram.estimators, diagram.scenario = estimators, scenario  # pyright: ignore[reportAttributeAccessIssue]
     return diagram
 
 

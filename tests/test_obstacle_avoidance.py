@@ -141,6 +141,9 @@ def test_the_adapter_takes_the_best_determinate_estimate_and_their_points_offset
     report = ContactReport(adapter.contact_report_output().Eval(context))
     assert report.link == near.link and report.offset == pytest.approx(sf.PHALANX_RADIUS)
     np.testing.assert_allclose([report.x, report.y], near.point, atol=1e-12)
+    chosen = adapter.contact_estimate_output().Eval(context)  # the estimate the report came from
+    assert (chosen.link, chosen.residual, chosen.determinate) == (near.link, 0.1, True)
+    np.testing.assert_array_equal(chosen.point, near.point)
     with pytest.raises(ValueError, match="num_estimates"):
         ContactReportAdapter(knowledge, 250.0, num_estimates=0)
 
@@ -283,20 +286,24 @@ def test_a_finished_supervisor_ends_the_simulation(knowledge):
     assert "FAILED" in status.FormatMessage()
 
 
-def test_the_supervisor_raises_on_nan_inputs(knowledge):
-    bench = _Bench(knowledge)
-    bench.q([np.nan, 0, 0, 0])
-    with pytest.raises(ValueError, match="joint_positions_measured"):
-        bench.step(0.01)
-    bench = _Bench(knowledge)
-    bench.report([np.nan, 1, 0, 0, 0, 1])
-    with pytest.raises(ValueError, match="contact_report"):
-        bench.step(0.01)
+def test_the_supervisor_holds_on_nan_inputs(knowledge):
+    for port, bad in (("q", [np.nan, 0, 0, 0]), ("report", [np.nan, 1, 0, 0, 0, 1])):
+        bench = _Bench(knowledge)
+        getattr(bench, port)(bad)
+        s, V = bench.step(0.01)
+        np.testing.assert_array_equal(V, np.zeros(6))
+        assert s.phase == Phase.BASELINE and s.input_fault == 1.0
+        assert bench.sup.input_fault_output().Eval(bench.context)[0] == 1.0
 
 
 def test_the_supervisor_checks_its_configuration(knowledge):
     with pytest.raises(ValueError, match="pass_distance"):
         ObstacleAvoidanceSupervisor(knowledge.side_split, AvoidanceConfig(pass_distance=0.0))
+
+
+def test_the_supervisor_is_named_by_its_class_or_its_name_argument(knowledge):
+    assert ObstacleAvoidanceSupervisor(knowledge.side_split).get_name() == "ObstacleAvoidanceSupervisor"
+    assert ObstacleAvoidanceSupervisor(knowledge.side_split, name="left_probe").get_name() == "left_probe"
 
 
 # -- closed loop in the station -------------------------------------------------------------------------
