@@ -107,16 +107,6 @@ def _update_cost_in_diagram(make_system, q_path, pose_path, rate, seconds=4.0, r
     }
 
 
-def cpu_per_call(fn, repeat: int, warmup: int = 3) -> float:
-    """Mean CPU seconds of this process per call of `fn()` over `repeat` calls after `warmup`."""
-    for _ in range(warmup):
-        fn()
-    started = time.process_time()
-    for _ in range(repeat):
-        fn()
-    return (time.process_time() - started) / repeat
-
-
 def spc_and_model_based_costs(figures):
     from pydrake.math import RigidTransform, RotationMatrix
 
@@ -136,15 +126,17 @@ def spc_and_model_based_costs(figures):
     figures["spc_contact_per_collision_ms"] = 1e3 * time_per_call(
         lambda: spc_contact(geometry, record.q, record.hand_pose, record.q_rest, sf.STIFFNESS), 20
     )
-    figures["spc_contact_per_collision_cpu_ms"] = 1e3 * cpu_per_call(
-        lambda: spc_contact(geometry, record.q, record.hand_pose, record.q_rest, sf.STIFFNESS), 20
+    figures["spc_contact_per_collision_cpu_ms"] = 1e3 * time_per_call(
+        lambda: spc_contact(geometry, record.q, record.hand_pose, record.q_rest, sf.STIFFNESS),
+        20,
+        clock=time.process_time,
     )
     core = shadow_finger_model_based(sf.STIFFNESS)
     figures["model_based_per_collision_ms"] = 1e3 * time_per_call(
         lambda: core.estimate_trajectory(record.q, record.hand_pose, record.q_rest), 10
     )
-    figures["model_based_per_collision_cpu_ms"] = 1e3 * cpu_per_call(
-        lambda: core.estimate_trajectory(record.q, record.hand_pose, record.q_rest), 10
+    figures["model_based_per_collision_cpu_ms"] = 1e3 * time_per_call(
+        lambda: core.estimate_trajectory(record.q, record.hand_pose, record.q_rest), 10, clock=time.process_time
     )
     # Replay the collision from its rest posture: a few samples at rest, then the push.
     q_path = np.vstack([np.tile(record.q_rest, (5, 1)), record.q])

@@ -8,14 +8,16 @@ from pathlib import Path
 from contactkit.common.files import write_json_atomic
 
 
-def time_per_call(fn, repeat: int, warmup: int = 3) -> float:
-    """Mean seconds per call of `fn()` over `repeat` calls after `warmup` calls."""
+def time_per_call(fn, repeat: int, warmup: int = 3, clock=time.perf_counter) -> float:
+    """Mean seconds per call of `fn()` over `repeat` calls after `warmup` calls, by `clock`
+    (wall time; `time.process_time` gives this process's CPU time, less sensitive to a loaded
+    machine)."""
     for _ in range(warmup):
         fn()
-    started = time.perf_counter()
+    started = clock()
     for _ in range(repeat):
         fn()
-    return (time.perf_counter() - started) / repeat
+    return (clock() - started) / repeat
 
 
 def report(name: str, figures: dict) -> None:
