@@ -35,6 +35,7 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.common.containers import namedview
 from pydrake.math import RigidTransform
 
@@ -402,7 +403,7 @@ class ModelBasedScorer:
         force = alpha[:, :1] * e1 + alpha[:, 1:] * e2
         return residual, gap, link, force, surf
 
-    def instant_cost(self, particles, q, pose_B, q_rest) -> np.ndarray:
+    def instant_cost(self, particles: np.ndarray, q: np.ndarray, pose_B: np.ndarray, q_rest: np.ndarray) -> np.ndarray:
         """The score each particle adds at one instant: (residual/σ_q)² + (gap/σ_gap)²."""
         residual, gap = self._score(particles, q, pose_B, q - q_rest)[:2]
         c = self.config
@@ -420,13 +421,20 @@ class ModelBasedScorer:
             ]
         )
 
-    def seed_particles(self, q, pose_B) -> np.ndarray:
+    def seed_particles(self, q: np.ndarray, pose_B: np.ndarray) -> np.ndarray:
         """Particles [x_W, y_W, ρ] (N, 3) touching the surface at posture q and hand pose `pose_B`."""
         self._set_posture(q)
         return self._obstacles_on(self._coarse, pose_B)
 
     # -- estimates ----------------------------------------------------------------------------------
-    def conclude(self, particles, costs, instants, q_rest, refine: bool = True) -> ContactEstimate:
+    def conclude(
+        self,
+        particles: np.ndarray,
+        costs: np.ndarray,
+        instants: list[tuple[np.ndarray, np.ndarray]],
+        q_rest: np.ndarray,
+        refine: bool = True,
+    ) -> ContactEstimate:
         """The estimate at the last instant.
 
         instants: [(q, pose_B), ...] that `costs` accumulated, the last one the current.
@@ -475,7 +483,7 @@ class ModelBasedScorer:
             p, distance, contact_B[0], force_B[0], float(residual[0]), bool(np.isfinite(residual[0])), confidence
         )
 
-    def instant_due(self, travel: float, next_travel: float, q, q_last) -> str | None:
+    def instant_due(self, travel: float, next_travel: float, q: np.ndarray, q_last: np.ndarray) -> str | None:
         """Which instant is due: "travel" when the hand has reached `next_travel` (m) from
         onset; "moved" when the hand is still since the last instant (at `next_travel` -
         `instant_spacing`) and a joint has turned `instant_joint_change` since its q_last (the
@@ -488,7 +496,7 @@ class ModelBasedScorer:
             return "moved"
         return None
 
-    def estimate(self, q, q_rest) -> ContactEstimate:
+    def estimate(self, q: ArrayLike, q_rest: ArrayLike) -> ContactEstimate:
         """The single-instant estimate: the best point for Δq = q − q_rest alone."""
         q = as_vector(q, "q", self._n)
         q_rest = as_vector(q_rest, "q_rest", self._n)
@@ -496,7 +504,9 @@ class ModelBasedScorer:
         particles = self.seed_particles(q, pose)
         return self.conclude(particles, self.instant_cost(particles, q, pose, q_rest), [(q, pose)], q_rest)
 
-    def estimate_trajectory(self, q_trajectory, pose_trajectory, q_rest) -> ContactEstimate:
+    def estimate_trajectory(
+        self, q_trajectory: ArrayLike, pose_trajectory: ArrayLike, q_rest: ArrayLike
+    ) -> ContactEstimate:
         """The estimate after a push: particles seeded at onset (row 0), or where the obstacle
         last moved (see `instant_due`), and scored at every instant from there and the last row."""
         q_traj = np.asarray(q_trajectory, dtype=float)
@@ -603,8 +613,8 @@ class ModelBasedEstimator(ContactEstimatorSystem):
         chain: CompliantChain,
         rate: float,
         X_HB: RigidTransform | None = None,
-        stiffness=None,
-        rest_posture=None,
+        stiffness: ArrayLike | None = None,
+        rest_posture: ArrayLike | None = None,
         config: ModelBasedConfig | None = None,
         onset_threshold: float = np.deg2rad(2.0),
         score_slices: int = 2,

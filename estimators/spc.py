@@ -26,6 +26,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydrake.math import RigidTransform
 
 from contactkit.common.planar import RoundedPolygon, capsule, pose_to_matrix, rotation, to_frame
@@ -106,7 +107,7 @@ def _on_arc(p, centre, axis, cos, radius) -> bool:
     return (p - centre) @ axis >= cos * radius - 1e-12
 
 
-def outline_intersections(shape0: RoundedPolygon, shape1: RoundedPolygon):
+def outline_intersections(shape0: RoundedPolygon, shape1: RoundedPolygon) -> list[tuple[np.ndarray, np.ndarray]]:
     """Intersections of the outline of shape0 with that of shape1, each with the outward normal
     of shape0's outline there. Exact: lines and circles."""
     seg0, arc0 = _outline_pieces(shape0)
@@ -130,7 +131,9 @@ def outline_intersections(shape0: RoundedPolygon, shape1: RoundedPolygon):
     return hits
 
 
-def capsule_outline_intersections(a0, b0, a1, b1, radius):
+def capsule_outline_intersections(
+    a0: np.ndarray, b0: np.ndarray, a1: np.ndarray, b1: np.ndarray, radius: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
     """Intersections of the outline of capsule a0-b0 with that of a1-b1 (same radius), each with the
     outward normal of the first capsule's outline there."""
     return outline_intersections(capsule(a0, b0, radius), capsule(a1, b1, radius))
@@ -179,7 +182,14 @@ def _signed_distances(points: np.ndarray, outline: _Placed) -> np.ndarray:
     return core - r
 
 
-def spc_candidates(geometry: CompliantChain, q_onset, pose_onset, q_now, pose_now, motion_W):
+def spc_candidates(
+    geometry: CompliantChain,
+    q_onset: ArrayLike,
+    pose_onset: ArrayLike,
+    q_now: ArrayLike,
+    pose_now: ArrayLike,
+    motion_W: ArrayLike,
+) -> list[tuple[int, np.ndarray]]:
     """Candidate contact points (link, world point) from one SPC increment.
 
     Args:
@@ -208,7 +218,9 @@ def spc_candidates(geometry: CompliantChain, q_onset, pose_onset, q_now, pose_no
     return [(link, point) for (_, link, point), h in zip(hits, hidden) if not h]
 
 
-def stiffness_residual(geometry: CompliantChain, q, dq, stiffness, link: int, point_B) -> tuple[float, np.ndarray]:
+def stiffness_residual(
+    geometry: CompliantChain, q: np.ndarray, dq: np.ndarray, stiffness: ArrayLike, link: int, point_B: np.ndarray
+) -> tuple[float, np.ndarray]:
     """How well a free 2-D force at `point_B` on `link` explains the displacements dq.
 
     Weighted least squares of k_i·dq_i = (c - o_i) × F over i <= link (rows beyond must be zero),
@@ -229,12 +241,12 @@ def _stiffness_residual(origins, dq, stiffness, link: int, point_B) -> tuple[flo
 
 def spc_increment(
     geometry: CompliantChain,
-    q_onset,
-    pose_onset,
-    q_now,
-    pose_now,
-    q_rest,
-    stiffness,
+    q_onset: np.ndarray,
+    pose_onset: np.ndarray,
+    q_now: np.ndarray,
+    pose_now: np.ndarray,
+    q_rest: np.ndarray,
+    stiffness: ArrayLike,
     link: int | None = None,
     loaded_displacement: float = np.deg2rad(2.0),
 ) -> ContactEstimate | None:
@@ -265,10 +277,10 @@ def spc_increment(
 
 def spc_contact(
     geometry: CompliantChain,
-    q_trajectory,
-    pose_trajectory,
-    q_rest,
-    stiffness,
+    q_trajectory: ArrayLike,
+    pose_trajectory: ArrayLike,
+    q_rest: ArrayLike,
+    stiffness: ArrayLike,
     link: int | None = None,
     increment: float = 0.002,
 ) -> tuple[ContactEstimate, int]:
@@ -372,8 +384,8 @@ class SpcEstimator(ContactEstimatorSystem):
         chain: CompliantChain,
         rate: float,
         X_HB: RigidTransform | None = None,
-        stiffness=None,
-        rest_posture=None,
+        stiffness: ArrayLike | None = None,
+        rest_posture: ArrayLike | None = None,
         link: int | None = None,
         increment: float = 0.002,
         onset_threshold: float = np.deg2rad(2.0),
@@ -423,7 +435,7 @@ class SpcEstimator(ContactEstimatorSystem):
         discrete_state.get_mutable_vector(self._track).SetFromVector(new_track)
 
 
-def as_array_2d(value, name, cols):
+def as_array_2d(value: ArrayLike, name: str, cols: int) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.ndim != 2 or array.shape[1] != cols:
         raise ValueError(f"{name}: expected shape (any, {cols}), got {array.shape}")

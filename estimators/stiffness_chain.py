@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from contactkit.common.validation import as_index, as_positive_vector, as_scalar, as_vector
 from contactkit.estimators.chain import CompliantChain
@@ -154,7 +155,13 @@ def _solve(q, q0, link_lengths, stiffness, link, friction, tolerance: float = 0.
 
 
 def solve_contact(
-    q, q0, link_lengths, stiffness, link=None, friction=False, displacement_tolerance: float = 0.0
+    q: ArrayLike,
+    q0: ArrayLike,
+    link_lengths: ArrayLike,
+    stiffness: ArrayLike,
+    link: int | None = None,
+    friction: bool = False,
+    displacement_tolerance: float = 0.0,
 ) -> ContactEstimate:
     """Where on the chain a single external force acts, from the joint displacements alone.
 
@@ -274,9 +281,9 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         chain: CompliantChain,
         rate: float,
         friction: bool = False,
-        link=None,
-        stiffness=None,
-        rest_posture=None,
+        link: int | None = None,
+        stiffness: ArrayLike | None = None,
+        rest_posture: ArrayLike | None = None,
         onset_threshold: float = np.deg2rad(2.0),
         displacement_tolerance: float = np.deg2rad(1.0),
     ) -> StiffnessChainEstimator:

@@ -35,13 +35,14 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from pydrake.common.containers import namedview
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import DiagramBuilder, EventStatus, InputPort, LeafSystem, OutputPort
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, EventStatus, InputPort, LeafSystem, OutputPort
 from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 from contactkit.common.validation import as_scalar, as_vector
@@ -51,6 +52,12 @@ from contactkit.systems.collision_protocol import CollisionProtocol
 from contactkit.systems.contact_adapter import ContactReport, FingerKnowledge, add_contact_estimation
 from contactkit.systems.finger_station import X_HB, MakeFingerStation, SetFingerStationInitialState
 from contactkit.systems.meshcat_views import ContactEstimateVisual
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.geometry import Meshcat
+
+    from contactkit.systems.finger_station import FingerStationScenario
 
 # Heading hold: the differential IK integrates the commanded ω exactly, so the heading barely drifts;
 # these only correct what the arm's servo lets slip.
@@ -129,7 +136,7 @@ def is_finite_report(report: ContactReport) -> bool:  # pyright: ignore[reportIn
     return all(map(math.isfinite, (determinate, side, offset, link))) and not (math.isinf(x) or math.isinf(y))
 
 
-def state_view(name: str, fields, blocks: dict[str, int]) -> type:
+def state_view(name: str, fields: Sequence[str], blocks: dict[str, int]) -> type:
     """A namedview class over a vector laid out as the scalar `fields`, then the `blocks` ({name:
     size}); each block is also an attribute, an aliasing slice (`s.rest[:] = q`, `s.rest += q`).
     The class attribute `blocks` maps each block's name to its slice."""
@@ -286,38 +293,38 @@ class ProbingSupervisor(LeafSystem):
     def input_fault_output(self) -> OutputPort:
         return self._fault_out
 
-    def state(self, context):
+    def state(self, context: Context) -> Any:
         """The state as a namedview on a copy (changing it changes nothing in `context`)."""
         return self.State(context.get_discrete_state(self._x).get_value().copy())
 
     # -- subclass hooks -------------------------------------------------------------------------
     # Each receives `s`, the namedview of the state being updated (the baseline is `s.rest`, the
     # posture command `s.posture`, its target `s.posture_target`), and writes what changes into it.
-    def on_baseline(self, s, t) -> None:
+    def on_baseline(self, s: Any, t: float) -> None:
         """After a baseline (the rest posture in `s.rest`): usually `self.enter(s, APPROACH, t)`."""
         raise NotImplementedError
 
-    def on_read(self, s, report, t) -> None:
+    def on_read(self, s: Any, report: Any, t: float) -> None:
         """After a push: `report` is the ContactReport at the end of it."""
         raise NotImplementedError
 
-    def on_miss(self, s, t) -> None:
+    def on_miss(self, s: Any, t: float) -> None:
         """After `max_approach` of travel without onset."""
         raise NotImplementedError
 
-    def on_arrived(self, s, t) -> None:
+    def on_arrived(self, s: Any, t: float) -> None:
         """After a MOVE, POSTURE or HOLD completes."""
         raise NotImplementedError
 
-    def update_extra_phase(self, s, m: Measurement, t) -> np.ndarray | None:
+    def update_extra_phase(self, s: Any, m: Measurement, t: float) -> np.ndarray | None:
         """A subclass phase (>= 10): returns the V_WH command, or None to hold still."""
         raise NotImplementedError(f"phase {s.phase}: not a phase of {type(self).__name__}")
 
     # -- helpers for the hooks --------------------------------------------------------------------
-    def enter(self, s, phase, t) -> None:
+    def enter(self, s: Any, phase: Phase | int, t: float) -> None:
         s.phase, s.phase_start = int(phase), t
 
-    def move_to(self, s, xy, speed, t, guarded: bool = False) -> None:
+    def move_to(self, s: Any, xy: Sequence[float] | np.ndarray, speed: float, t: float, guarded: bool = False) -> None:
         """Enters MOVE towards world point `xy` at `speed` (m/s), heading held. A guarded move
         expects no contact: a joint displaced past the onset threshold from the rest posture
         stops it (FAILED), so the arm does not drive on into something it did not plan to touch."""
@@ -326,14 +333,14 @@ class ProbingSupervisor(LeafSystem):
         s.guarded = float(guarded)
         self.enter(s, Phase.MOVE, t)
 
-    def lane_point(self, s, along: float, lateral: float, origin=None) -> np.ndarray:
+    def lane_point(self, s: Any, along: float, lateral: float, origin: ArrayLike | None = None) -> np.ndarray:
         """The world point `along` the heading and `lateral` to its left of `origin` (default: the
         current lane's start) (m)."""
         u = np.array([np.cos(s.heading), np.sin(s.heading)])
         o = np.array([s.lane_x, s.lane_y] if origin is None else origin, dtype=float)
         return o + along * u + lateral * np.array([-u[1], u[0]])
 
-    def lane_coordinates(self, s, xy, origin=None) -> np.ndarray:
+    def lane_coordinates(self, s: Any, xy: ArrayLike, origin: ArrayLike | None = None) -> np.ndarray:
         """(along, lateral) of a world point relative to `origin` (default: the current lane's
         start) and the heading (m)."""
         u = np.array([np.cos(s.heading), np.sin(s.heading)])
@@ -421,7 +428,9 @@ class ProbingSupervisor(LeafSystem):
             return None
         return self.update_extra_phase(s, m, t)
 
-    def velocity(self, m: Measurement, target_xy, heading: float, speed: float) -> np.ndarray:
+    def velocity(
+        self, m: Measurement, target_xy: Sequence[float] | np.ndarray, heading: float, speed: float
+    ) -> np.ndarray:
         """The saturated V_WH that takes B towards world point `target_xy` (m) at `speed` (m/s),
         holding `heading` (rad)."""
         return velocity_toward_unchecked(
@@ -436,14 +445,14 @@ class ProbingSupervisor(LeafSystem):
 
 
 def build_probing_demo(
-    scenario,
+    scenario: FingerStationScenario,
     supervisor: ProbingSupervisor,
     estimator_kind: str,
     knowledge: FingerKnowledge,
-    meshcat=None,
+    meshcat: Meshcat | None = None,
     side_only: bool = False,
     name: str = "probing_demo",
-):
+) -> Diagram:
     """The closed loop: station -> estimator(s) -> adapter -> supervisor -> station, by named ports,
     the supervisor's baselines wired to every estimator's `rest_posture` and `rearm` inputs.
 
@@ -486,7 +495,9 @@ def build_probing_demo(
     return diagram
 
 
-def SetProbingDemoInitialState(demo, root_context, obstacle_in_B, posture_drift, encoder_seed: int) -> None:
+def SetProbingDemoInitialState(
+    demo: Diagram, root_context: Context, obstacle_in_B: ArrayLike, posture_drift: ArrayLike, encoder_seed: int
+) -> None:
     """The start of a trial at time 0: every system of `demo` in its default state (the
     supervisor in BASELINE, the estimators armed at their built rest posture), then the hand at
     rest with the obstacle's axis at `obstacle_in_B` (m, frame B), the hand's hidden posture drift
@@ -495,8 +506,8 @@ def SetProbingDemoInitialState(demo, root_context, obstacle_in_B, posture_drift,
     drift = as_vector(posture_drift, "posture_drift", 4)
     root_context.SetTime(0.0)
     demo.SetDefaultContext(demo.GetMyMutableContextFromRoot(root_context))
-    posture = demo.supervisor.finger_posture_commanded_output().Eval(demo.supervisor.GetMyContextFromRoot(root_context))
-    station_context = demo.station.GetMyMutableContextFromRoot(root_context)
-    SetFingerStationInitialState(demo.station, station_context, obstacle_in_B, posture + drift, encoder_seed)
+    posture = demo.supervisor.finger_posture_commanded_output().Eval(demo.supervisor.GetMyContextFromRoot(root_context))  # pyright: ignore[reportAttributeAccessIssue]
+    station_context = demo.station.GetMyMutableContextFromRoot(root_context)  # pyright: ignore[reportAttributeAccessIssue]
+    SetFingerStationInitialState(demo.station, station_context, obstacle_in_B, posture + drift, encoder_seed)  # pyright: ignore[reportAttributeAccessIssue]
     source = demo.GetSubsystemByName("posture_drift")
-    source.get_mutable_source_value(source.GetMyMutableContextFromRoot(root_context)).set_value(drift)
+    source.get_mutable_source_value(source.GetMyMutableContextFromRoot(root_context)).set_value(drift)  # pyright: ignore[reportAttributeAccessIssue]
