@@ -204,9 +204,9 @@ def solve_tool_ik(
             context,
             JacobianWrtVariable.kV,
             frame_E,
-            np.zeros(3),
+            np.zeros(3),  # pyright: ignore[reportArgumentType]
             world,
-            world,  # pyright: ignore[reportArgumentType]
+            world,
         )
         dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(6), e)  # pyright: ignore[reportOperatorIssue]
         q = np.clip(q + dq, lower, upper)
