@@ -17,8 +17,11 @@ path, so an object can push a fixed hand. A joint-encoder model samples the chai
 Ground truth (the chain's true state, the contacts on the hand) is exported for evaluation only.
 """
 
+from __future__ import annotations
+
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.schema import Transform
@@ -46,6 +49,16 @@ from contactkit.systems.joint_encoder import JointEncoder
 from contactkit.systems.lcm_backend import LcmConfig
 from contactkit.systems.model_directives import process_directives, weld_pose
 from contactkit.systems.plant_signals import BodyPoseOutput, ContactGroundTruth
+
+if TYPE_CHECKING:
+    import os
+
+    from pydrake.geometry import Meshcat
+    from pydrake.lcm import DrakeLcmInterface
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import Frame
+    from pydrake.systems.framework import Diagram
 
 # Where the shipped station scenarios live (a package-data folder of contactkit.experiments).
 STATION_SCENARIOS = Path(__file__).resolve().parents[1] / "experiments" / "scenarios"
@@ -164,7 +177,7 @@ class CompliantChainStationScenario:
     lcm: LcmConfig = dataclasses.field(default_factory=LcmConfig)
 
 
-def load_chain_station_scenario(path) -> CompliantChainStationScenario:
+def load_chain_station_scenario(path: str | os.PathLike) -> CompliantChainStationScenario:
     """Reads a station scenario from YAML (Drake's typed loader, so `!Rpy` and other tags work;
     unknown keys and wrong types fail with Drake's messages)."""
     from pydrake.common.yaml import yaml_load_typed
@@ -261,7 +274,7 @@ def _add_chain_posture_input(builder, plant, scenario, hand) -> None:
     builder.ExportInput(posture.get_input_port(), "finger_posture_commanded")
 
 
-def arm_control_plant(scenario: CompliantChainStationScenario):
+def arm_control_plant(scenario: CompliantChainStationScenario) -> tuple[MultibodyPlant, Frame, np.ndarray]:
     """The arm's control plant (the arm alone, welded as in the directives), its hand frame H and
     the arm's start configuration (the IK solution of `arm.initial_hand_pose`): (plant, frame, q0)."""
     config = scenario.arm
@@ -308,7 +321,7 @@ def _obstacle_path(plant, name: str, driver: TrajectoryDriver) -> PiecewisePolyn
         raise ValueError(f"{what}.times: expected at least two strictly increasing times")
     positions = as_matrix(driver.positions, f"{what}.positions", len(times), len(actuators))
     for actuator, start in zip(actuators, positions[0]):
-        actuator.joint().set_default_positions([start])  # the obstacle starts where its path does
+        actuator.joint().set_default_positions([start])  # the obstacle starts where its path does  # pyright: ignore[reportArgumentType]
     return PiecewisePolynomial.FirstOrderHold(times, positions.T)
 
 
@@ -368,7 +381,7 @@ def chain_rest_posture(scenario: CompliantChainStationScenario) -> np.ndarray:
     return np.array([springs[j.name()].default_nominal_angle() for j in joints])
 
 
-def fixed_hand_pose(scenario: CompliantChainStationScenario):
+def fixed_hand_pose(scenario: CompliantChainStationScenario) -> RigidTransform:
     """X_WH of a hand the directives fix (no arm), at the directives' default configuration."""
     plant = MultibodyPlant(0.0)
     process_directives(plant, scenario.directives)
@@ -377,7 +390,12 @@ def fixed_hand_pose(scenario: CompliantChainStationScenario):
     return frame_H.CalcPoseInWorld(plant.CreateDefaultContext())
 
 
-def MakeCompliantChainStation(scenario: CompliantChainStationScenario, meshcat=None, hardware: bool = False, lcm=None):
+def MakeCompliantChainStation(
+    scenario: CompliantChainStationScenario,
+    meshcat: Meshcat | None = None,
+    hardware: bool = False,
+    lcm: DrakeLcmInterface | None = None,
+) -> Diagram:
     """Builds the station Diagram (named "compliant_chain_station"); with `hardware` its
     LCM-backed variant (`hardware_stations.MakeChainHardwareStation`, `lcm` a DrakeLcm to use
     instead of `scenario.lcm.lcm_url`), which has the measured and commanded ports below.
@@ -399,7 +417,8 @@ def MakeCompliantChainStation(scenario: CompliantChainStationScenario, meshcat=N
     if hardware:
         from contactkit.systems.hardware_stations import MakeChainHardwareStation
 
-        return MakeChainHardwareStation(scenario, meshcat, lcm)
+        # The checker names this module `systems.*` and the callee's annotation `contactkit.systems.*`.
+        return MakeChainHardwareStation(scenario, meshcat, lcm)  # pyright: ignore[reportArgumentType]
     as_scalar(scenario.plant_config.time_step, "scenario.plant_config.time_step", low=0.0, low_inclusive=False)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)

@@ -28,6 +28,7 @@ link, the empirical model with the cosine metric, and the model-based estimator.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.containers import namedview
@@ -46,6 +47,11 @@ from contactkit.estimators.stiffness_chain import StiffnessChainEstimator
 from contactkit.models import shadow_finger
 from contactkit.systems.finger_station import X_HB
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain, shadow_finger_model_based
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Diagram, DiagramBuilder
+
+    from contactkit.estimators.contact_estimator_system import ContactEstimatorSystem
 
 ContactReport = namedview("ContactReport", ["determinate", "side", "x", "y", "offset", "link"])
 
@@ -156,14 +162,14 @@ class ContactReportAdapter(LeafSystem):
     def hand_pose_measured_input(self) -> InputPort:
         return self._pose_port
 
-    def estimate_inputs(self):
+    def estimate_inputs(self) -> list[InputPort]:
         """The `contact_estimate_i` input ports, in order."""
         return list(self._estimate_ports)
 
     def contact_report_output(self) -> OutputPort:
         return self._out
 
-    def contact_estimate_output(self):
+    def contact_estimate_output(self) -> OutputPort:
         return self._estimate_out
 
     def _update(self, context, discrete_state):
@@ -244,8 +250,13 @@ ESTIMATOR_KINDS = tuple(ESTIMATORS)
 
 
 def add_contact_estimation(
-    builder, station, kind: str, knowledge: FingerKnowledge, rate: float, side_only: bool = False
-):
+    builder: DiagramBuilder,
+    station: Diagram,
+    kind: str,
+    knowledge: FingerKnowledge,
+    rate: float,
+    side_only: bool = False,
+) -> tuple[list[ContactEstimatorSystem], ContactReportAdapter]:
     """Adds the estimator(s) of `kind` (ESTIMATORS) and a `ContactReportAdapter`, wired to the
     station's `joint_positions_measured` and `hand_pose_measured`. Returns (estimators, adapter);
     every estimator has the optional `rest_posture` and `rearm` inputs that re-arm it (a
@@ -256,11 +267,11 @@ def add_contact_estimation(
         "contact_adapter", ContactReportAdapter(knowledge, rate, len(estimators), point_offset, side_only)
     )
     q_out, pose_out = station.GetOutputPort("joint_positions_measured"), station.GetOutputPort("hand_pose_measured")
-    builder.Connect(pose_out, adapter.hand_pose_measured_input())
-    for i, (estimator, port) in enumerate(zip(estimators, adapter.estimate_inputs())):
+    builder.Connect(pose_out, adapter.hand_pose_measured_input())  # pyright: ignore[reportAttributeAccessIssue]
+    for i, (estimator, port) in enumerate(zip(estimators, adapter.estimate_inputs())):  # pyright: ignore[reportAttributeAccessIssue]
         builder.AddNamedSystem(f"contact_estimator_{i}", estimator)
         builder.Connect(q_out, estimator.joint_positions_measured_input())
         if estimator.HasInputPort("hand_pose_measured"):
             builder.Connect(pose_out, estimator.hand_pose_measured_input())
         builder.Connect(estimator.contact_estimate_output(), port)
-    return estimators, adapter
+    return estimators, adapter  # pyright: ignore[reportReturnType]

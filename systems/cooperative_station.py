@@ -16,7 +16,10 @@ only the rubber layer has collision geometry (nothing else touches in these expe
 pick-and-place "table" is the goal pose, not a body).
 """
 
+from __future__ import annotations
+
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -47,6 +50,11 @@ from contactkit.systems.human_partner import PERSON_MODELS, CarryTask, HumanPart
 from contactkit.systems.lcm_backend import LcmConfig
 from contactkit.systems.meshcat_views import PersonHandsVisual, frame_camera
 from contactkit.systems.plant_signals import BodyPoseOutput
+
+if TYPE_CHECKING:
+    from pydrake.geometry import Meshcat
+    from pydrake.lcm import DrakeLcmInterface
+    from pydrake.systems.framework import Diagram
 
 FT_PLATE_URDF = "coop_ft_plate.urdf"
 FT_JOINT = "ft_measurement"
@@ -168,8 +176,11 @@ def carry_task(scenario: CooperativeStationScenario) -> CarryTask:
 
 
 def MakeCooperativeStation(
-    scenario: CooperativeStationScenario | None = None, meshcat=None, hardware: bool = False, lcm=None
-):
+    scenario: CooperativeStationScenario | None = None,
+    meshcat: Meshcat | None = None,
+    hardware: bool = False,
+    lcm: DrakeLcmInterface | None = None,
+) -> Diagram:
     """Builds the cooperative-grasp Diagram (named "cooperative_station"), closed loop; with
     `hardware` its LCM-backed variant (`hardware_stations.MakeCooperativeHardwareStation`).
 
@@ -183,7 +194,8 @@ def MakeCooperativeStation(
     if hardware:
         from contactkit.systems.hardware_stations import MakeCooperativeHardwareStation
 
-        return MakeCooperativeHardwareStation(scenario, meshcat, lcm)
+        # The checker names this module `systems.*` and the callee's annotation `contactkit.systems.*`.
+        return MakeCooperativeHardwareStation(scenario, meshcat, lcm)  # pyright: ignore[reportArgumentType]
     check_choice(scenario.method, "scenario.method", ("sp", "ep"))
     check_choice(scenario.box, "scenario.box", tuple(BOXES))
     check_choice(scenario.person, "scenario.person", PERSON_MODELS)

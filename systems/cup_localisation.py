@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,15 @@ from contactkit.models import cup, shadow_finger
 from contactkit.systems.contact_adapter import FingerKnowledge
 from contactkit.systems.probing_supervisor import Phase, ProbingConfig, ProbingSupervisor, build_probing_demo
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain
+
+if TYPE_CHECKING:
+    from typing import Any
+
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.framework import Context, Diagram, OutputPort
+
+    from contactkit.systems.finger_station import FingerStationScenario
+    from contactkit.systems.probing_supervisor import Measurement
 
 TOUCH = 10  # closing in sideways until the palm touches
 CLOSE = 11  # closing the finger joint by joint
@@ -121,10 +131,10 @@ class CupLocalisationSupervisor(ProbingSupervisor):
             prerequisites_of_calc={self.discrete_state_ticket(self._x)},
         )
 
-    def rim_estimate_output(self):
+    def rim_estimate_output(self) -> OutputPort:
         return self._rim_out
 
-    def probe_points(self, context) -> np.ndarray:
+    def probe_points(self, context: Context) -> np.ndarray:
         """The contact points the probes found, (k, 3): x, y (m, world) and offset (m)."""
         points = self.state(context).probe_points.reshape(-1, 3)
         return points[np.isfinite(points[:, 0])].copy()
@@ -134,7 +144,7 @@ class CupLocalisationSupervisor(ProbingSupervisor):
         return s.fit_x, s.fit_y, s.fit_rms
 
     # -- probing ----------------------------------------------------------------------------------
-    def on_baseline(self, s, t) -> None:
+    def on_baseline(self, s: Any, t: float) -> None:
         if s.stage == Stage.OPEN_BASELINE:
             self._come_alongside(s, t)
             return
@@ -142,7 +152,7 @@ class CupLocalisationSupervisor(ProbingSupervisor):
             s.lane0_x, s.lane0_y = s.lane_x, s.lane_y
         self.enter(s, Phase.APPROACH, t)
 
-    def on_read(self, s, report, t) -> None:
+    def on_read(self, s: Any, report: Any, t: float) -> None:
         if report.determinate and np.isfinite(report.x):
             s.probe_points[3 * int(s.probe) : 3 * int(s.probe) + 3] = (report.x, report.y, report.offset)
             s.points += 1
@@ -150,11 +160,11 @@ class CupLocalisationSupervisor(ProbingSupervisor):
         s.stage = Stage.PROBE_RETREAT
         self.move_to(s, self.lane_point(s, onset_along - self.config.retreat_distance, 0.0), self.config.move_speed, t)
 
-    def on_miss(self, s, t) -> None:
+    def on_miss(self, s: Any, t: float) -> None:
         s.stage = Stage.PROBE_RETREAT
         self.move_to(s, self.lane_point(s, 0.0, 0.0), self.config.move_speed, t)
 
-    def on_arrived(self, s, t) -> None:
+    def on_arrived(self, s: Any, t: float) -> None:
         speed = self.config.move_speed
         if s.stage == Stage.PROBE_RETREAT:
             s.probe += 1
@@ -214,7 +224,7 @@ class CupLocalisationSupervisor(ProbingSupervisor):
         s.touch_limit_x, s.touch_limit_y = w.touch_limit
         self.move_to(s, w.alongside, self.config.move_speed, t, guarded=True)
 
-    def update_extra_phase(self, s, m, t):
+    def update_extra_phase(self, s: Any, m: Measurement, t: float) -> np.ndarray | None:
         g = self.cup.grasp
         q, pose = m.q, m.pose
         if s.phase == TOUCH:
@@ -252,8 +262,13 @@ class CupLocalisationSupervisor(ProbingSupervisor):
 
 
 def MakeCupLocalisationDemo(
-    scenario, estimator_kind: str, meshcat=None, *, knowledge: FingerKnowledge, config: CupConfig | None = None
-):
+    scenario: FingerStationScenario,
+    estimator_kind: str,
+    meshcat: Meshcat | None = None,
+    *,
+    knowledge: FingerKnowledge,
+    config: CupConfig | None = None,
+) -> Diagram:
     """The cup Diagram ("cup_localisation_demo"): a cup station, the estimator(s) of
     `estimator_kind`, the adapter and the supervisor. `scenario` has `obstacle="cup"`; place the
     hand with `SetProbingDemoInitialState` and run it with `Simulator.AdvanceTo`."""

@@ -20,6 +20,7 @@ assumes in Section V-A); the other fingers and the thumb are left out (see the U
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.schema import Transform
@@ -40,6 +41,12 @@ from contactkit.systems.chain_station import (
 )
 from contactkit.systems.lcm_backend import LcmConfig
 from contactkit.systems.meshcat_views import frame_camera
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.geometry import Meshcat
+    from pydrake.lcm import DrakeLcmInterface
+    from pydrake.systems.framework import Context, Diagram
 
 # The station's directives, chain, drivers; the fields of FingerStationScenario are written over them.
 FINGER_STATION_YAML = STATION_SCENARIOS / "finger_station.yaml"
@@ -126,7 +133,7 @@ def true_stiffness(scenario: FingerStationScenario) -> np.ndarray:
     return np.maximum(drawn, 0.3 * mean)
 
 
-def hand_target_pose(scenario: FingerStationScenario, pole_in_B) -> RigidTransform:
+def hand_target_pose(scenario: FingerStationScenario, pole_in_B: ArrayLike) -> RigidTransform:
     """The hand pose X_WH that puts the pole's axis at planar point `pole_in_B` of frame B."""
     pole_in_B = as_vector(pole_in_B, "pole_in_B", 2)
     pole_xy = as_vector(scenario.pole_xy, "scenario.pole_xy", 2)
@@ -135,7 +142,11 @@ def hand_target_pose(scenario: FingerStationScenario, pole_in_B) -> RigidTransfo
 
 
 def SetFingerStationInitialState(
-    station, station_context, pole_in_B, rest_posture, encoder_seed: int | None = None
+    station: Diagram,
+    station_context: Context,
+    pole_in_B: ArrayLike,
+    rest_posture: ArrayLike,
+    encoder_seed: int | None = None,
 ) -> np.ndarray:
     """Places the hand at rest with the pole's axis at `pole_in_B` (m, frame B).
 
@@ -145,22 +156,22 @@ def SetFingerStationInitialState(
     sets the arm and finger states, the differential IK's commanded configuration, the finger
     posture command and, if given, the encoder's noise seed. Returns the arm configuration (rad).
     """
-    scenario = station.scenario
+    scenario = station.scenario  # pyright: ignore[reportAttributeAccessIssue]
     plant = station.GetSubsystemByName("plant")
     plant_context = station.GetMutableSubsystemContext(plant, station_context)
     rest_posture = as_vector(rest_posture, "rest_posture", 4)
     control_plant, frame_H = make_arm_control_plant(RigidTransform(R_FH, np.zeros(3)))  # pyright: ignore[reportArgumentType, reportCallIssue]
     q_arm = solve_tool_ik(control_plant, frame_H, hand_target_pose(scenario, pole_in_B), ARM_SEED_CONFIGURATION)
-    arm, hand = plant.GetModelInstanceByName("arm"), plant.GetModelInstanceByName("hand")
-    plant.SetPositions(plant_context, arm, q_arm)
-    plant.SetVelocities(plant_context, arm, np.zeros(7))
-    plant.SetPositions(plant_context, hand, rest_posture)
-    plant.SetVelocities(plant_context, hand, np.zeros(4))
+    arm, hand = plant.GetModelInstanceByName("arm"), plant.GetModelInstanceByName("hand")  # pyright: ignore[reportAttributeAccessIssue]
+    plant.SetPositions(plant_context, arm, q_arm)  # pyright: ignore[reportAttributeAccessIssue]
+    plant.SetVelocities(plant_context, arm, np.zeros(7))  # pyright: ignore[reportAttributeAccessIssue]
+    plant.SetPositions(plant_context, hand, rest_posture)  # pyright: ignore[reportAttributeAccessIssue]
+    plant.SetVelocities(plant_context, hand, np.zeros(4))  # pyright: ignore[reportAttributeAccessIssue]
     ik = station.GetSubsystemByName("arm_velocity_control")
-    ik.SetInitialConfiguration(station.GetMutableSubsystemContext(ik, station_context), q_arm)
+    ik.SetInitialConfiguration(station.GetMutableSubsystemContext(ik, station_context), q_arm)  # pyright: ignore[reportAttributeAccessIssue]
     if encoder_seed is not None:
         encoder = station.GetSubsystemByName("joint_encoder")
-        encoder.SetNoiseSeed(station.GetMutableSubsystemContext(encoder, station_context), encoder_seed)
+        encoder.SetNoiseSeed(station.GetMutableSubsystemContext(encoder, station_context), encoder_seed)  # pyright: ignore[reportAttributeAccessIssue]
     return q_arm
 
 
@@ -202,7 +213,12 @@ def chain_station_scenario(scenario: FingerStationScenario) -> CompliantChainSta
     return chain
 
 
-def MakeFingerStation(scenario: FingerStationScenario | None = None, meshcat=None, hardware: bool = False, lcm=None):
+def MakeFingerStation(
+    scenario: FingerStationScenario | None = None,
+    meshcat: Meshcat | None = None,
+    hardware: bool = False,
+    lcm: DrakeLcmInterface | None = None,
+) -> Diagram:
     """Builds the finger station Diagram (named "finger_station"), a compliant-chain station
     (`MakeCompliantChainStation`) of the scenario `chain_station_scenario(scenario)`; with
     `hardware` its LCM-backed variant (`hardware_stations.MakeFingerHardwareStation`, `lcm` an
@@ -225,7 +241,8 @@ def MakeFingerStation(scenario: FingerStationScenario | None = None, meshcat=Non
     if hardware:
         from contactkit.systems.hardware_stations import MakeFingerHardwareStation
 
-        return MakeFingerHardwareStation(scenario, meshcat, lcm)
+        # The checker names this module `systems.*` and the callee's annotation `contactkit.systems.*`.
+        return MakeFingerHardwareStation(scenario, meshcat, lcm)  # pyright: ignore[reportArgumentType]
     as_scalar(scenario.time_step, "scenario.time_step", low=0.0, low_inclusive=False)
     as_scalar(scenario.damping_ratio, "scenario.damping_ratio", low=0.0)
     chain = chain_station_scenario(scenario)

@@ -9,8 +9,11 @@ stream keyed by seed and sample index, as `JointEncoder`) and passes a first-ord
 y_k = y_{k-1} + α(x_k - y_{k-1}), α = 1 - exp(-2π·f_c/rate).
 """
 
+from __future__ import annotations
+
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -20,6 +23,12 @@ from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_index, as_scalar, port_label
 from contactkit.systems.joint_encoder import encoder_noise
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from pydrake.multibody.math import SpatialForce
+    from pydrake.systems.framework import Context
 
 
 @dataclasses.dataclass
@@ -102,24 +111,24 @@ class ForceTorqueSensor(LeafSystem):
     def wrench_measured_output(self) -> OutputPort:
         return self._out
 
-    def SetNoiseSeed(self, context, seed: int) -> None:
+    def SetNoiseSeed(self, context: Context, seed: int) -> None:
         """Restarts this context's noise stream at `seed` and clears the filter."""
-        context.SetDiscreteState(self._x, np.concatenate([np.zeros(6), [0.0, float(seed)]]))
+        context.SetDiscreteState(self._x, np.concatenate([np.zeros(6), [0.0, float(seed)]]))  # pyright: ignore[reportArgumentType]
 
-    def true_wrench(self, reaction_forces) -> np.ndarray:
+    def true_wrench(self, reaction_forces: Sequence[SpatialForce]) -> np.ndarray:
         """The noiseless, unfiltered [f; m] in C from a list of reaction SpatialForces."""
         if not 0 <= self._joint < len(reaction_forces):
             raise ValueError(
                 f"{port_label('reaction_forces', self)}: expected at least {self._joint + 1} joints,"
                 f" got {len(reaction_forces)}"
             )
-        F_on_tool = reaction_forces[self._joint].Shift(self._p_JcC_Jc).Rotate(self._R_CJc)
+        F_on_tool = reaction_forces[self._joint].Shift(self._p_JcC_Jc).Rotate(self._R_CJc)  # pyright: ignore[reportArgumentType]
         return -np.concatenate([F_on_tool.translational(), F_on_tool.rotational()])
 
     def _sample(self, context, discrete_state):
         x = context.get_discrete_state(self._x).get_value()
         counter, seed = int(x[6]), int(x[7])
-        wrench = self.true_wrench(self._reactions.Eval(context))
+        wrench = self.true_wrench(self._reactions.Eval(context))  # pyright: ignore[reportArgumentType]
         if not np.isfinite(wrench).all():
             raise ValueError(f"{port_label('reaction_forces', self)}: expected finite values, got {wrench!r}")
         noisy = wrench + self._std * encoder_noise(seed, counter, 6, 1.0)

@@ -17,6 +17,8 @@ then the commands are blocked by the deviation limit, and the log says so).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from drake import lcmt_force_torque
 from pydrake.common.value import AbstractValue
@@ -37,6 +39,16 @@ from contactkit.systems.lcm_backend import (
     add_robot_state_receiver,
     add_signal_publisher,
 )
+
+if TYPE_CHECKING:
+    from pydrake.geometry import Meshcat
+    from pydrake.lcm import DrakeLcmInterface
+    from pydrake.systems.framework import Context, Diagram
+    from pydrake.systems.lcm import LcmPublisherSystem
+
+    from contactkit.systems.chain_station import CompliantChainStationScenario
+    from contactkit.systems.cooperative_station import CooperativeStationScenario
+    from contactkit.systems.finger_station import FingerStationScenario
 
 ESTIMATE_FIELDS = ("link", "distance", "x", "y", "fx", "fy", "residual", "determinate", "confidence")
 V_FIELDS = ("wx", "wy", "wz", "vx", "vy", "vz")
@@ -116,18 +128,20 @@ def _add_arm(
     return arm, ik, command
 
 
-def AlignArmCommand(station, station_context) -> np.ndarray:
+def AlignArmCommand(station: Diagram, station_context: Context) -> np.ndarray:
     """Starts the hardware station's differential IK at the arm's measured configuration (call it
     once the first arm state has arrived; until then the deviation limit blocks the commands).
     Returns that configuration (rad)."""
     arm = station.GetSubsystemByName("arm_state")
-    q = arm.positions_output().Eval(station.GetSubsystemContext(arm, station_context)).copy()
+    q = arm.positions_output().Eval(station.GetSubsystemContext(arm, station_context)).copy()  # pyright: ignore[reportAttributeAccessIssue]
     ik = station.GetSubsystemByName("arm_velocity_control")
-    ik.SetInitialConfiguration(station.GetMutableSubsystemContext(ik, station_context), q)
+    ik.SetInitialConfiguration(station.GetMutableSubsystemContext(ik, station_context), q)  # pyright: ignore[reportAttributeAccessIssue]
     return q
 
 
-def MakeFingerHardwareStation(scenario, meshcat=None, lcm=None):
+def MakeFingerHardwareStation(
+    scenario: FingerStationScenario, meshcat: Meshcat | None = None, lcm: DrakeLcmInterface | None = None
+) -> Diagram:
     """The finger station (`finger_station.MakeFingerStation`) on hardware, named "finger_station":
     the chain station's hardware variant (`MakeChainHardwareStation`) of its compliant-chain
     scenario (`finger_station.chain_station_scenario`), with `scenario.lcm`.
@@ -158,7 +172,9 @@ def _single_dof_joint_names(plant: MultibodyPlant) -> list[str]:
     return [j.name() for j in sorted(joints, key=lambda j: j.position_start())]
 
 
-def MakeChainHardwareStation(scenario, meshcat=None, lcm=None):
+def MakeChainHardwareStation(
+    scenario: CompliantChainStationScenario, meshcat: Meshcat | None = None, lcm: DrakeLcmInterface | None = None
+) -> Diagram:
     """The compliant-chain station (`chain_station.MakeCompliantChainStation`) on hardware, named
     "compliant_chain_station".
 
@@ -260,7 +276,9 @@ def _sensor_pose_of_contact_frame() -> RigidTransform:
     return joint.frame_on_child().GetFixedPoseInBodyFrame().inverse() @ X_PC
 
 
-def MakeCooperativeHardwareStation(scenario, meshcat=None, lcm=None):
+def MakeCooperativeHardwareStation(
+    scenario: CooperativeStationScenario, meshcat: Meshcat | None = None, lcm: DrakeLcmInterface | None = None
+) -> Diagram:
     """The cooperative-grasp station on hardware, closed loop, named "cooperative_station".
 
     Exported outputs, as in simulation: `wrench_measured` (the F/T's `lcmt_force_torque` about C in
@@ -327,13 +345,26 @@ def MakeCooperativeHardwareStation(scenario, meshcat=None, lcm=None):
     return diagram
 
 
-def add_estimate_publisher(builder, lcm, estimate_output, channel: str, rate: float, name: str = "estimate_log"):
+def add_estimate_publisher(
+    builder: DiagramBuilder,
+    lcm: DrakeLcmInterface,
+    estimate_output: OutputPort,
+    channel: str,
+    rate: float,
+    name: str = "estimate_log",
+) -> LcmPublisherSystem:
     """Publishes a `contact_estimate` port (ContactEstimate) as `lcmt_drake_signal` with the
     coordinates `ESTIMATE_FIELDS` (non-finite values as 0; link -1 for none)."""
     from contactkit.systems.log_replay import ContactEstimateToVector
 
     to_vector = builder.AddNamedSystem(f"{name}_vector", ContactEstimateToVector())
-    builder.Connect(estimate_output, to_vector.contact_estimate_input())
+    builder.Connect(estimate_output, to_vector.contact_estimate_input())  # pyright: ignore[reportAttributeAccessIssue]
     return add_signal_publisher(
-        builder, lcm, channel, to_vector.contact_estimate_vector_output(), ESTIMATE_FIELDS, rate, name
+        builder,
+        lcm,
+        channel,
+        to_vector.contact_estimate_vector_output(),  # pyright: ignore[reportAttributeAccessIssue]
+        ESTIMATE_FIELDS,
+        rate,
+        name,
     )

@@ -58,8 +58,11 @@ before any drift was measured with it, and none was tuned to the paper's results
   a box. The noise is drawn at the update rate and held between updates.
 """
 
+from __future__ import annotations
+
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -71,6 +74,10 @@ from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 from contactkit.common.random import rng_for
 from contactkit.common.validation import as_scalar, as_vector, check_choice
 from contactkit.systems.joint_encoder import encoder_noise
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Context
 
 GRAVITY = 9.81
 # "operator": impedance around a visually corrected plan, with motor noise; "spring_plan": around the plan.
@@ -97,7 +104,7 @@ class SubjectParameters:
     visual_delay: float = 0.15
     motor_noise_cv: float = 0.02
 
-    def validated(self) -> "SubjectParameters":
+    def validated(self) -> SubjectParameters:
         for name in (
             "hand_stiffness",
             "hand_damping",
@@ -143,7 +150,7 @@ class SubjectPopulation:
     cv_press_force: float = 0.15
 
 
-def draw_subject(population: SubjectPopulation, seed: int, *keys) -> SubjectParameters:
+def draw_subject(population: SubjectPopulation, seed: int, *keys: int | str) -> SubjectParameters:
     """One subject drawn from `population` with the stream (seed, "subject", *keys)."""
     rng = rng_for(seed, "subject", *keys)
     mean = population.mean.validated()
@@ -204,7 +211,7 @@ def rotation_vector(R: np.ndarray) -> np.ndarray:
     return axis * (0.5 * angle / sin_angle) if sin_angle > 1e-12 else 0.5 * axis
 
 
-def rotation_from_vector(v) -> np.ndarray:
+def rotation_from_vector(v: ArrayLike) -> np.ndarray:
     """The rotation matrix of the rotation vector v (Rodrigues' formula)."""
     v = np.asarray(v, dtype=float)
     angle = math.sqrt(float(v @ v))
@@ -369,13 +376,13 @@ class HumanPartner(LeafSystem):
         """k of the visual correction (1/s); 0 for the spring-held plan."""
         return self._visual_gain
 
-    def reference(self, context) -> tuple[RigidTransform, np.ndarray]:
+    def reference(self, context: Context) -> tuple[RigidTransform, np.ndarray]:
         """The planned box pose now (with the phase held since the last update) and its velocity
         [ω; v] in the world (rad/s, m/s), before correction and tremor."""
         x = context.get_discrete_state(self._x).get_value()
         return self._reference(x[0], x[1])
 
-    def correction(self, context) -> np.ndarray:
+    def correction(self, context: Context) -> np.ndarray:
         """[c_R; c_p]: the visual correction of the hands' equilibrium (rad, m, world)."""
         return context.get_discrete_state(self._x).get_value()[self._correction].copy()
 
@@ -395,7 +402,7 @@ class HumanPartner(LeafSystem):
         V = V_ref + self._visual_gain * x[self._seen][-6:]
         return R, X_ref.translation() + c[3:], V
 
-    def grasp_wrench(self, t, box_state, x) -> np.ndarray:
+    def grasp_wrench(self, t: float, box_state: np.ndarray, x: np.ndarray) -> np.ndarray:
         """[τ; f] on the box at its origin, in the world (N·m, N), for this system's discrete state
         x: springs and dampers to the equilibrium, feed-forward, motor noise."""
         R_WB = _rotation_from_quaternion(box_state[:4])
@@ -448,7 +455,7 @@ class HumanPartner(LeafSystem):
         box = self._box_port.Eval(context)
         if not np.isfinite(box).all():  # pyright: ignore[reportArgumentType, reportCallIssue]
             raise ValueError(f"box_state: expected finite values, got {box!r}")
-        wrench = self.grasp_wrench(context.get_time(), box, x)
+        wrench = self.grasp_wrench(context.get_time(), box, x)  # pyright: ignore[reportArgumentType]
         applied = ExternallyAppliedSpatialForce()
         applied.body_index = self._body_index
         applied.p_BoBq_B = np.zeros(3)  # pyright: ignore[reportAttributeAccessIssue]

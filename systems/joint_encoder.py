@@ -15,11 +15,15 @@ the same whether or not the simulator was initialized.
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.framework import InputPort, LeafSystem, OutputPort
 
 from contactkit.common.validation import as_index, as_scalar, finite_port_value
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context
 
 _BLOCK = 1024
 
@@ -83,7 +87,7 @@ class JointEncoder(LeafSystem):
     def joint_positions_measured_output(self) -> OutputPort:
         return self._out
 
-    def SetNoiseSeed(self, context, seed: int) -> None:
+    def SetNoiseSeed(self, context: Context, seed: int) -> None:
         """Restarts the noise stream of this context at `seed` (sample counter back to 0)."""
         x = context.get_discrete_state(self._x).get_value().copy()
         x[self._n :] = (0.0, float(seed))

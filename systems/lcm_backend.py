@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from drake import lcmt_drake_signal, lcmt_force_torque, lcmt_robot_state
@@ -42,6 +43,13 @@ from pydrake.systems.lcm import LcmPublisherSystem, LcmSubscriberSystem
 
 from contactkit.common.validation import as_scalar, as_vector, check_choice
 from contactkit.systems.ft_sensor import low_pass_gain
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+    from pydrake.lcm import DrakeLcmInterface
+    from pydrake.systems.framework import DiagramBuilder
 
 LOG = logging.getLogger("contactkit.hardware")
 ARM_COMMAND_KINDS = ("position", "velocity")
@@ -92,7 +100,7 @@ class LcmConfig:
         return self
 
 
-def robot_state_message(names, positions, utime: int) -> lcmt_robot_state:
+def robot_state_message(names: Sequence[str], positions: Sequence[float] | np.ndarray, utime: int) -> lcmt_robot_state:
     """An `lcmt_robot_state` of joints `names` at `positions` (rad), stamped `utime` (µs)."""
     message = lcmt_robot_state()
     message.utime = int(utime)
@@ -102,7 +110,7 @@ def robot_state_message(names, positions, utime: int) -> lcmt_robot_state:
     return message
 
 
-def force_torque_message(wrench_S, timestamp: int) -> lcmt_force_torque:
+def force_torque_message(wrench_S: Sequence[float] | np.ndarray, timestamp: int) -> lcmt_force_torque:
     """An `lcmt_force_torque` of [f; m] (N, N·m) in the sensor frame, stamped `timestamp` (µs)."""
     message = lcmt_force_torque()
     message.timestamp = int(timestamp)
@@ -110,7 +118,7 @@ def force_torque_message(wrench_S, timestamp: int) -> lcmt_force_torque:
     return message
 
 
-def signal_message(names, values, timestamp: int) -> lcmt_drake_signal:
+def signal_message(names: Sequence[str], values: Sequence[float] | np.ndarray, timestamp: int) -> lcmt_drake_signal:
     """An `lcmt_drake_signal` with non-finite values sent as 0."""
     message = lcmt_drake_signal()
     values = np.asarray(values, dtype=float)
@@ -364,7 +372,7 @@ class SafeCommandPublisher(LeafSystem):
         """The measured joint positions the command is compared with (None without `max_deviation`)."""
         return self._measured
 
-    def fresh_inputs(self):
+    def fresh_inputs(self) -> list[InputPort]:
         return list(self._fresh)
 
     def commands_enabled_output(self) -> OutputPort:
@@ -467,23 +475,39 @@ class RobotStateSender(LeafSystem):
         return self._out
 
 
-def add_robot_state_receiver(builder, lcm, channel: str, joint_names, initial, config: LcmConfig, name: str):
+def add_robot_state_receiver(
+    builder: DiagramBuilder,
+    lcm: DrakeLcmInterface,
+    channel: str,
+    joint_names: Sequence[str],
+    initial: ArrayLike,
+    config: LcmConfig,
+    name: str,
+) -> RobotStateReceiver:
     """An `LcmSubscriberSystem` of `lcmt_robot_state` on `channel` and its `RobotStateReceiver`."""
     subscriber = builder.AddNamedSystem(f"{name}_subscriber", LcmSubscriberSystem.Make(channel, lcmt_robot_state, lcm))
     receiver = builder.AddNamedSystem(
         name, RobotStateReceiver(joint_names, initial, config.rate, config.stale_timeout, channel)
     )
-    builder.Connect(subscriber.get_output_port(), receiver.message_input())
-    return receiver
+    builder.Connect(subscriber.get_output_port(), receiver.message_input())  # pyright: ignore[reportAttributeAccessIssue]
+    return receiver  # pyright: ignore[reportReturnType]
 
 
-def add_signal_publisher(builder, lcm, channel: str, output_port, names, rate: float, name: str):
+def add_signal_publisher(
+    builder: DiagramBuilder,
+    lcm: DrakeLcmInterface,
+    channel: str,
+    output_port: OutputPort,
+    names: Sequence[str],
+    rate: float,
+    name: str,
+) -> LcmPublisherSystem:
     """Publishes a vector output port as `lcmt_drake_signal` on `channel` with Drake's publisher."""
     to_signal = builder.AddNamedSystem(f"{name}_signal", VectorToSignal(names))
-    builder.Connect(output_port, to_signal.values_input())
+    builder.Connect(output_port, to_signal.values_input())  # pyright: ignore[reportAttributeAccessIssue]
     publisher = builder.AddNamedSystem(
         name,
         LcmPublisherSystem.Make(channel, lcmt_drake_signal, lcm, publish_period=1.0 / rate, publish_offset=1.0 / rate),
     )
-    builder.Connect(to_signal.signal_output(), publisher.get_input_port())
-    return publisher
+    builder.Connect(to_signal.signal_output(), publisher.get_input_port())  # pyright: ignore[reportAttributeAccessIssue]
+    return publisher  # pyright: ignore[reportReturnType]

@@ -465,14 +465,19 @@ def build_probing_demo(
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", MakeFingerStation(scenario, meshcat))
     estimators, adapter = add_contact_estimation(
-        builder, station, estimator_kind, knowledge, supervisor.config.rate, side_only
+        builder,
+        station,
+        estimator_kind,
+        knowledge,
+        supervisor.config.rate,
+        side_only,  # pyright: ignore[reportArgumentType]
     )
     builder.AddNamedSystem("supervisor", supervisor)
     drift = builder.AddNamedSystem("posture_drift", ConstantVectorSource(np.zeros(4)))  # pyright: ignore[reportArgumentType]
     posture = builder.AddNamedSystem("posture_with_drift", Adder(2, 4))
     builder.Connect(station.GetOutputPort("joint_positions_measured"), supervisor.joint_positions_measured_input())
     builder.Connect(station.GetOutputPort("hand_pose_measured"), supervisor.hand_pose_measured_input())
-    builder.Connect(adapter.contact_report_output(), supervisor.contact_report_input())  # pyright: ignore[reportAttributeAccessIssue]
+    builder.Connect(adapter.contact_report_output(), supervisor.contact_report_input())
     builder.Connect(supervisor.V_WE_desired_output(), station.GetInputPort("V_WE_desired"))
     builder.Connect(supervisor.finger_posture_commanded_output(), posture.get_input_port(0))
     builder.Connect(drift.get_output_port(), posture.get_input_port(1))
