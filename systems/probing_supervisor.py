@@ -466,11 +466,11 @@ def build_probing_demo(
     station = builder.AddNamedSystem("station", MakeFingerStation(scenario, meshcat))
     estimators, adapter = add_contact_estimation(
         builder,
-        station,
+        station,  # pyright: ignore[reportArgumentType]
         estimator_kind,
         knowledge,
         supervisor.config.rate,
-        side_only,  # pyright: ignore[reportArgumentType]
+        side_only,
     )
     builder.AddNamedSystem("supervisor", supervisor)
     drift = builder.AddNamedSystem("posture_drift", ConstantVectorSource(np.zeros(4)))  # pyright: ignore[reportArgumentType]
