@@ -16,6 +16,7 @@ time. Build the estimators at `log.mean_rate`, the rate this replay is given.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -28,6 +29,11 @@ from pydrake.trajectories import PiecewisePolynomial
 from contactkit.common.joint_log import JointLog
 from contactkit.common.validation import as_matrix, as_scalar, finite_port_value
 from contactkit.estimators.contact_estimate import ContactEstimate
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Diagram
+    from pydrake.systems.primitives import VectorLogSink
 
 
 def _neighbours(x: float, count: int) -> list[float]:
@@ -129,7 +135,7 @@ def _hold(samples: np.ndarray, period: float, first: int) -> PiecewisePolynomial
     return PiecewisePolynomial.ZeroOrderHold(breaks, values)
 
 
-def first_update_tick(estimator, period: float) -> int:
+def first_update_tick(estimator: LeafSystem, period: float) -> int:
     """m: the estimator's first update is at m·T (it updates every T = `period` from there); raises
     naming the estimator when it does not update so (then it was built at another rate)."""
     data = estimator.GetUniquePeriodicDiscreteUpdateAttribute()
@@ -147,7 +153,7 @@ def first_update_tick(estimator, period: float) -> int:
     return first
 
 
-def MakeLogReplay(log: JointLog, estimator, rate: float):
+def MakeLogReplay(log: JointLog, estimator: LeafSystem, rate: float) -> tuple[Diagram, VectorLogSink]:
     """A Diagram (named "log_replay") that plays `log` through `estimator`.
 
     Args:
@@ -189,7 +195,7 @@ def MakeLogReplay(log: JointLog, estimator, rate: float):
     return diagram, logger
 
 
-def replay_log(log: JointLog, estimator, rate: float, q_rest=None) -> np.ndarray:
+def replay_log(log: JointLog, estimator: LeafSystem, rate: float, q_rest: ArrayLike | None = None) -> np.ndarray:
     """Plays `log` through `estimator` (see `MakeLogReplay`) and returns (N, 9) rows of
     `ContactEstimate.to_vector()`, row k the estimate after the update that read sample k.
 
@@ -199,7 +205,7 @@ def replay_log(log: JointLog, estimator, rate: float, q_rest=None) -> np.ndarray
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     if q_rest is not None:
-        estimator.SetRestPosture(estimator.GetMyMutableContextFromRoot(context), q_rest)
+        estimator.SetRestPosture(estimator.GetMyMutableContextFromRoot(context), q_rest)  # pyright: ignore[reportAttributeAccessIssue]
     # The sink publishes at j·T before that instant's updates: the estimate after the update at
     # (m + k)·T, which read sample k, is the entry at (m + k + 1)·T.
     period = 1.0 / rate

@@ -22,6 +22,8 @@ colour per mode (`MODE_COLOURS`), grey while the mode is unknown.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Box, Cylinder, Meshcat, Rgba, Sphere
@@ -31,6 +33,10 @@ from pydrake.systems.framework import LeafSystem
 from contactkit.common.validation import as_matrix, as_scalar, as_vector
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.systems.plant_signals import ContactTruth
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import InputPort
 
 SKIN = Rgba(0.87, 0.68, 0.55, 1.0)
 PALM = (0.085, 0.02, 0.19)  # m: breadth, thickness, length
@@ -60,7 +66,9 @@ MODE_COLOURS = {
 MODE_MARKER_RADIUS = 0.006  # m, beside the T42's 3-4 cm objects
 
 
-def frame_camera(meshcat: Meshcat, target_W, distance: float, direction=(0.0, -0.25, 1.0)) -> None:
+def frame_camera(
+    meshcat: Meshcat, target_W: ArrayLike, distance: float, direction: ArrayLike = (0.0, -0.25, 1.0)
+) -> None:
     """Puts the camera `distance` (m) from `target_W` along `direction` (world; default from
     above, slightly in front), looking at the target."""
     target = np.asarray(target_W, dtype=float)
@@ -69,7 +77,7 @@ def frame_camera(meshcat: Meshcat, target_W, distance: float, direction=(0.0, -0
     meshcat.SetCameraPose(target + distance * d / np.linalg.norm(d), target)  # pyright: ignore[reportArgumentType]
 
 
-def arrow_pose(tip_W, force_W) -> tuple[RigidTransform, float]:
+def arrow_pose(tip_W: ArrayLike, force_W: ArrayLike) -> tuple[RigidTransform, float]:
     """Pose of a unit-length z-axis cylinder along `force_W` that ends at `tip_W` (the force
     pushes the chain there), and the length (m) to scale it to: `FORCE_SCALE` per N, at most
     `MAX_ARROW`, at least `MIN_ARROW`."""
@@ -106,8 +114,13 @@ class ContactDrawing:
                 meshcat.SetProperty(f"{prefix}/{who}{part}", "visible", False)
 
     def draw(
-        self, time: float, X_WB: RigidTransform, estimate: ContactEstimate, truth_point_W=None, truth_force_W=None
-    ):
+        self,
+        time: float,
+        X_WB: RigidTransform,
+        estimate: ContactEstimate,
+        truth_point_W: ArrayLike | None = None,
+        truth_force_W: ArrayLike | None = None,
+    ) -> None:
         """Draws at `time` (s, the recording's clock) the estimate (in the chain base frame B,
         whose pose is `X_WB`; hidden unless determinate, its arrow hidden where it gives no
         force) and the true contact point and force (world, m and N; hidden where None or NaN)."""
@@ -131,7 +144,7 @@ class ContactDrawing:
         arrow = force_W is not None and bool(np.all(np.isfinite(force_W)))
         self._meshcat.SetProperty(f"{path}/force", "visible", arrow, time)
         if arrow:
-            X_WA, length = arrow_pose(point_W, force_W)
+            X_WA, length = arrow_pose(point_W, force_W)  # pyright: ignore[reportArgumentType]
             self._meshcat.SetTransform(f"{path}/force", X_WA, time)
             self._meshcat.SetProperty(f"{path}/force", "scale", [1.0, 1.0, length], time)
 
@@ -168,13 +181,13 @@ class ContactEstimateVisual(LeafSystem):
         self._truth = self.DeclareAbstractInputPort("contact_ground_truth", AbstractValue.Make(ContactTruth()))
         self.DeclarePeriodicPublishEvent(1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False), 0.0, self._draw)
 
-    def contact_estimate_input(self):
+    def contact_estimate_input(self) -> InputPort:
         return self._estimate
 
-    def hand_pose_measured_input(self):
+    def hand_pose_measured_input(self) -> InputPort:
         return self._pose
 
-    def contact_ground_truth_input(self):
+    def contact_ground_truth_input(self) -> InputPort:
         return self._truth
 
     def _draw(self, context):
@@ -226,10 +239,10 @@ class ModeMarkerVisual(LeafSystem):
             meshcat.SetObject(f"{prefix}/{mode}", Sphere(MODE_MARKER_RADIUS), colour)
             meshcat.SetProperty(f"{prefix}/{mode}", "visible", False)
 
-    def manipulation_mode_input(self):
+    def manipulation_mode_input(self) -> InputPort:
         return self._mode
 
-    def body_poses_input(self):
+    def body_poses_input(self) -> InputPort:
         return self._poses
 
     def _draw(self, context):
@@ -281,7 +294,7 @@ class PersonHandsVisual(LeafSystem):
             for name, (shape, _) in self._parts.items():
                 meshcat.SetObject(f"person/hand_{i}/{name}", shape, SKIN)
 
-    def body_poses_input(self):
+    def body_poses_input(self) -> InputPort:
         return self._poses
 
     def _draw(self, context):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -10,6 +11,9 @@ from pydrake.systems.framework import LeafSystem
 
 from contactkit.common.validation import as_scalar, finite_port_value
 from contactkit.estimators.mode_classifier import make_predictor
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,7 +90,7 @@ class ModeClassifierSystem(LeafSystem):
             prerequisites_of_calc={self.abstract_state_ticket(self._mode)},
         )
 
-    def predict(self, features, time: float) -> ManipulationMode:
+    def predict(self, features: ArrayLike, time: float) -> ManipulationMode:
         """The ManipulationMode for one full feature vector."""
         p = self._predictor.predict_proba_one(np.asarray(features, dtype=float)[self._columns])
         return ManipulationMode(self._labels[int(np.argmax(p))], tuple(float(v) for v in p), self._labels, float(time))

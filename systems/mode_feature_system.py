@@ -6,6 +6,8 @@ commanded PMP direction in, the 12-vector A and the prior work's 4-feature basel
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
@@ -19,10 +21,13 @@ from contactkit.estimators.mode_features import (
 )
 from contactkit.systems.t42_camera import CameraObservation
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 
 def observation_features(
-    observation: CameraObservation, fingers: dict, velocity_reference, params: MechanicsFeatureParams
-):
+    observation: CameraObservation, fingers: dict, velocity_reference: ArrayLike, params: MechanicsFeatureParams
+) -> tuple[np.ndarray, np.ndarray] | None:
     """(A, baseline) for one frame, or None when the object is not seen."""
     if not observation.object_visible:
         return None

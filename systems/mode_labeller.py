@@ -30,12 +30,18 @@ Python (no Drake) so the rules are tested directly. Each Detection names the fra
 features are the data point (`sample_time`), which the runner looks up in its recent frames.
 """
 
+from __future__ import annotations
+
 import collections
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from contactkit.common.validation import as_scalar, as_vector
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 MODES = ("normal", "drop", "stuck", "sliding")
 
@@ -101,7 +107,7 @@ class Detection:
     sample_time: float
 
 
-def relative_pose(frame_pose, object_pose) -> np.ndarray:
+def relative_pose(frame_pose: ArrayLike, object_pose: ArrayLike) -> np.ndarray:
     """Object pose [x, y, angle] expressed in the frame of a marker pose [x, y, angle]."""
     f = as_vector(frame_pose, "frame_pose", 3)
     o = as_vector(object_pose, "object_pose", 3)
@@ -168,7 +174,7 @@ class ModeLabeller(ModeSequence):
         self._unseen = 0
         self._last_valid = None
 
-    def step(self, time: float, object_pose, fingertip_poses: dict, segment_start: float) -> list[Detection]:
+    def step(self, time: float, object_pose: ArrayLike, fingertip_poses: dict, segment_start: float) -> list[Detection]:
         """Processes one frame; `object_pose` is None when the object is not seen."""
         rules = self._rules
         if object_pose is None:

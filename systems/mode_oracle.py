@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,6 +44,10 @@ from contactkit.estimators.mode_features import (
 )
 from contactkit.systems.mode_labeller import Detection, LabelRules, ModeSequence
 from contactkit.systems.t42_camera import MARKERS, planar_frame
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Context
 
 SIDES = ("left", "right")
 
@@ -151,7 +156,7 @@ class GroundTruthReader:
             raise ValueError(f"station: expected bodies for {MARKERS}, got {sorted(self._bodies)}")
         self._stall = {side: station.GetSubsystemByName(f"{side}_tendon").params.stall_tension for side in SIDES}
 
-    def read(self, context) -> GroundTruthFrame:
+    def read(self, context: Context) -> GroundTruthFrame:
         """The frame of the station's `context` (its own, or its part of a root context)."""
         station, plant, th = self._station, self._plant, self._thresholds
         plant_context = station.GetSubsystemContext(plant, context)
@@ -218,7 +223,7 @@ class GroundTruthLabeller(ModeSequence):
         self._initial_y = None
         self._last_held = None
 
-    def step(self, frame: GroundTruthFrame, velocity_reference, segment_start: float) -> list[Detection]:
+    def step(self, frame: GroundTruthFrame, velocity_reference: ArrayLike, segment_start: float) -> list[Detection]:
         rules, th = self._rules, self._thresholds
         v = as_vector(velocity_reference, "velocity_reference", 2)
         time, position = frame.time, frame.object_pose[:2]
@@ -285,7 +290,7 @@ def ground_truth_features(
     frame: GroundTruthFrame,
     exact_clouds: tuple,
     fingers: dict,
-    velocity_reference,
+    velocity_reference: ArrayLike,
     params: MechanicsFeatureParams,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(A, baseline) of paper 002 from ground truth: the same equations as

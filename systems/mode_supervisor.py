@@ -10,6 +10,7 @@ then commands zero (the object held where it is) and raises its `input_fault` fl
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -18,8 +19,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from contactkit.common.validation import as_scalar, as_vector
 from contactkit.systems.mode_classifier_system import UNKNOWN
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
-def supervised_reference(velocity_reference, drop_probability: float, threshold: float, reversing: bool) -> np.ndarray:
+
+def supervised_reference(
+    velocity_reference: ArrayLike, drop_probability: float, threshold: float, reversing: bool
+) -> np.ndarray:
     """The reference to command: reversed while a drop is predicted or a reversal is held.
 
     Raises ValueError for a non-finite reference or drop probability, or a probability or

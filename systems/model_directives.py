@@ -11,12 +11,20 @@ digit). Snapping makes a weld mean what its YAML says.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import MultibodyPlant
 
 from contactkit.models import ConfigureParser
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from pydrake.multibody.parsing import AddWeld, ModelDirective
+    from pydrake.multibody.tree import Frame
 
 # How far from 0 or ±1 an entry may be and still be a rounding of it (Drake's sin/cos of right
 # angles leave up to 1.2e-16).
@@ -34,12 +42,12 @@ def exact_right_angles(X: RigidTransform) -> RigidTransform:
     return RigidTransform(RotationMatrix(snapped), X.translation())
 
 
-def weld_pose(weld) -> RigidTransform:
+def weld_pose(weld: AddWeld) -> RigidTransform:
     """X_PC of an `add_weld` directive (identity when absent), right angles exact."""
     return RigidTransform() if weld.X_PC is None else exact_right_angles(weld.X_PC.GetDeterministicValue())
 
 
-def scoped_frame(plant: MultibodyPlant, scoped_name: str, what: str):
+def scoped_frame(plant: MultibodyPlant, scoped_name: str, what: str) -> Frame:
     """The frame "model::frame" (or "world") of `plant`; `what` names the argument in errors."""
     if scoped_name == "world":
         return plant.world_frame()
@@ -52,7 +60,7 @@ def scoped_frame(plant: MultibodyPlant, scoped_name: str, what: str):
     return plant.GetFrameByName(name, instance)
 
 
-def process_directives(plant: MultibodyPlant, directives) -> None:
+def process_directives(plant: MultibodyPlant, directives: Sequence[ModelDirective]) -> None:
     """Processes `directives` (a list of ModelDirective) into `plant` in order (before Finalize)."""
     parser = Parser(plant)
     ConfigureParser(parser)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+from typing import TYPE_CHECKING
 
 from contactkit.common.validation import as_index, as_scalar
 from contactkit.controllers.obstacle_avoidance import lateral_extent, side_step
@@ -24,6 +25,14 @@ from contactkit.models import shadow_finger
 from contactkit.systems.contact_adapter import FingerKnowledge
 from contactkit.systems.probing_supervisor import Phase, ProbingConfig, ProbingSupervisor, build_probing_demo
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain
+
+if TYPE_CHECKING:
+    from typing import Any
+
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.framework import Diagram
+
+    from contactkit.systems.finger_station import FingerStationScenario
 
 
 class Stage(enum.IntEnum):
@@ -100,10 +109,10 @@ class ObstacleAvoidanceSupervisor(ProbingSupervisor):
         self._side_split = side_split
         self._geometry = geometry or shadow_finger_chain()
 
-    def on_baseline(self, s, t) -> None:
+    def on_baseline(self, s: Any, t: float) -> None:
         self.enter(s, Phase.APPROACH, t)
 
-    def on_read(self, s, report, t) -> None:
+    def on_read(self, s: Any, report: Any, t: float) -> None:
         s.collisions += 1
         onset_along = self.lane_coordinates(s, (s.onset_x, s.onset_y))[0]
         if report.determinate:
@@ -128,12 +137,12 @@ class ObstacleAvoidanceSupervisor(ProbingSupervisor):
             return
         self.move_to(s, self.lane_point(s, onset_along - self.config.retreat_distance, 0.0), self.config.move_speed, t)
 
-    def on_miss(self, s, t) -> None:
+    def on_miss(self, s: Any, t: float) -> None:
         s.stage, s.step = Stage.PASS, 0.0
         target = self.lane_point(s, self.config.max_approach + self.avoidance.pass_distance, 0.0)
         self.move_to(s, target, self.config.move_speed, t)
 
-    def on_arrived(self, s, t) -> None:
+    def on_arrived(self, s: Any, t: float) -> None:
         here = self.lane_coordinates(s, (s.target_x, s.target_y))
         onset_along = self.lane_coordinates(s, (s.onset_x, s.onset_y))[0]
         speed = self.config.move_speed
@@ -157,14 +166,14 @@ class ObstacleAvoidanceSupervisor(ProbingSupervisor):
 
 
 def MakeObstacleAvoidanceDemo(
-    scenario,
+    scenario: FingerStationScenario,
     estimator_kind: str,
-    meshcat=None,
+    meshcat: Meshcat | None = None,
     *,
     knowledge: FingerKnowledge,
     config: AvoidanceConfig | None = None,
     side_only: bool = False,
-):
+) -> Diagram:
     """The obstacle-avoidance Diagram ("obstacle_avoidance_demo"): a pole station, the estimator(s)
     of `estimator_kind` (`contact_adapter.ESTIMATOR_KINDS`), the adapter and the supervisor.
 

@@ -8,10 +8,14 @@ posture the station's springs hold (`contactkit.models.shadow_finger`).
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
 
 from contactkit.estimators.chain import CompliantChain
 from contactkit.estimators.model_based import ModelBasedConfig, ModelBasedScorer
 from contactkit.models import model_url, shadow_finger
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @functools.cache
@@ -26,6 +30,6 @@ def shadow_finger_chain() -> CompliantChain:
     )
 
 
-def shadow_finger_model_based(stiffness, config: ModelBasedConfig | None = None) -> ModelBasedScorer:
+def shadow_finger_model_based(stiffness: ArrayLike | None, config: ModelBasedConfig | None = None) -> ModelBasedScorer:
     """The model-based estimator's pure core for the finger with the given (identified) stiffness (N·m/rad)."""
     return ModelBasedScorer(shadow_finger_chain(), stiffness, config)

@@ -8,7 +8,10 @@ The object is reported unseen once its centre leaves the field of view. Noise fo
 `rng_for(seed, "camera", episode, k)`, so a replayed episode sees the same frames bit for bit.
 """
 
+from __future__ import annotations
+
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -18,6 +21,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from contactkit.common.random import rng_for
 from contactkit.common.validation import as_index, as_scalar
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from pydrake.geometry import SceneGraphInspector, Shape
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import RigidBody
+    from pydrake.systems.framework import Context
 
 MARKERS = ("left_proximal", "left_distal", "right_proximal", "right_distal", "object")
 
@@ -43,7 +54,7 @@ class CameraConfig:
     cloud_spacing: float = 0.001
     field_of_view_bottom: float = -0.16
 
-    def validated(self) -> "CameraConfig":
+    def validated(self) -> CameraConfig:
         as_scalar(self.rate, "rate", low=0.0, low_inclusive=False)
         for name in ("marker_position_noise", "marker_angle_noise", "cloud_noise"):
             as_scalar(getattr(self, name), name, low=0.0)
@@ -71,7 +82,7 @@ class CameraObservation:
         for array in (*self.markers.values(), self.object_cloud, *self.pad_clouds.values()):
             array.flags.writeable = False
 
-    def __deepcopy__(self, memo) -> "CameraObservation":
+    def __deepcopy__(self, memo) -> CameraObservation:
         """Immutable (frozen, read-only arrays), so Drake's copies of the state can share it."""
         return self
 
@@ -94,7 +105,7 @@ def _segment(p0, p1, spacing):
     return np.linspace(p0, p1, n)
 
 
-def outline_of_shape(shape, X_BG: RigidTransform, spacing: float) -> np.ndarray:
+def outline_of_shape(shape: Shape, X_BG: RigidTransform, spacing: float) -> np.ndarray:
     """Points (N, 2) on the in-plane outline of a Box or z-axis Cylinder geometry, in body frame B."""
     if isinstance(shape, Cylinder):
         local = _arc((0.0, 0.0), shape.radius(), 0.0, 2 * np.pi, spacing)[:-1]
@@ -109,12 +120,14 @@ def outline_of_shape(shape, X_BG: RigidTransform, spacing: float) -> np.ndarray:
     return local @ R.T + p
 
 
-def body_shapes(inspector, plant, body) -> list:
+def body_shapes(
+    inspector: SceneGraphInspector, plant: MultibodyPlant, body: RigidBody
+) -> list[tuple[Shape, RigidTransform]]:
     """(shape, X_BG) of each collision geometry of `body`, read from the scene graph inspector."""
     return [(inspector.GetShape(g), inspector.GetPoseInFrame(g)) for g in plant.GetCollisionGeometriesForBody(body)]
 
 
-def pad_outline(shapes, spacing: float) -> np.ndarray:
+def pad_outline(shapes: Sequence[tuple[Shape, RigidTransform]], spacing: float) -> np.ndarray:
     """Points (N, 2) on the inner pad face and the rounded tip of a distal link, in its frame.
 
     `shapes` are the distal link's (shape, pose) pairs: the pad box and the tip cylinder of
@@ -125,8 +138,8 @@ def pad_outline(shapes, spacing: float) -> np.ndarray:
     tip = next((s for s in shapes if isinstance(s[0], Cylinder)), None)
     if box is None or tip is None:
         raise ValueError("shapes: expected the distal pad box and the fingertip cylinder")
-    half_width = box[0].width() / 2
-    radius = tip[0].radius()
+    half_width = box[0].width() / 2  # pyright: ignore[reportAttributeAccessIssue]
+    radius = tip[0].radius()  # pyright: ignore[reportAttributeAccessIssue]
     tip_y = tip[1].translation()[1]
     face = _segment((half_width, -0.004), (half_width, tip_y), spacing)
     arc = _arc((0.0, tip_y), radius, 0.0, -np.pi, spacing)
@@ -184,11 +197,11 @@ class T42CameraSensor(LeafSystem):
     def config(self) -> CameraConfig:
         return self._config
 
-    def SetNoiseSeed(self, context, seed: int, episode: int) -> None:
+    def SetNoiseSeed(self, context: Context, seed: int, episode: int) -> None:
         """Selects the noise stream rng_for(seed, "camera", episode, frame) for this context."""
         seed = as_index(seed, "seed", 0, 2**31 - 1)
         episode = as_index(episode, "episode", 0, 2**31 - 1)
-        context.get_mutable_numeric_parameter(self._stream).SetFromVector([seed, episode])
+        context.get_mutable_numeric_parameter(self._stream).SetFromVector([seed, episode])  # pyright: ignore[reportArgumentType]
 
     def _empty(self) -> CameraObservation:
         return CameraObservation(

@@ -5,7 +5,10 @@ online classifier and the drop-avoiding supervisor (paper 002 Sec. III-B and IV)
     station.camera_observation --> features --> [classifier] --manipulation_mode--> [supervisor]
 """
 
+from __future__ import annotations
+
 import dataclasses
+from typing import TYPE_CHECKING
 
 from pydrake.systems.framework import DiagramBuilder
 
@@ -23,6 +26,13 @@ from contactkit.systems.t42_station import (
     finger_kinematics,
     pmp_motor_map,
 )
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
+
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.framework import Diagram
 
 
 @dataclasses.dataclass
@@ -57,11 +67,11 @@ def MakeModeDetectionDiagram(
     scenario: T42StationScenario,
     grasp: GraspState,
     pmp_speed: float,
-    classifier=None,
-    feature_indices=None,
+    classifier: Any = None,
+    feature_indices: Sequence[int] | None = None,
     supervisor: SupervisorConfig | None = None,
-    meshcat=None,
-):
+    meshcat: Meshcat | None = None,
+) -> Diagram:
     """Builds the Diagram "t42_mode_detection" around the known `grasp` (settle_grasp), whose
     kinematics give the PMPs' motor map; `pmp_speed` is the object speed (m/s) of a unit PMP.
     `classifier` is a fitted "rf" pipeline (needed for the supervisor) trained on the columns
@@ -77,10 +87,13 @@ def MakeModeDetectionDiagram(
     pmp = builder.AddNamedSystem(
         "pmp",
         PrecisionManipulationPrimitive(
-            pmp_motor_map(station, grasp), pmp_speed, scenario.tendon.max_motor_speed, 1.0 / scenario.camera.rate
+            pmp_motor_map(station, grasp),  # pyright: ignore[reportArgumentType]
+            pmp_speed,
+            scenario.tendon.max_motor_speed,
+            1.0 / scenario.camera.rate,
         ),
     )
-    features = builder.AddNamedSystem("features", MechanicsFeatureSystem(finger_kinematics(station)))
+    features = builder.AddNamedSystem("features", MechanicsFeatureSystem(finger_kinematics(station)))  # pyright: ignore[reportArgumentType]
     builder.Connect(station.GetOutputPort("camera_observation"), features.GetInputPort("camera_observation"))
     builder.Connect(commander.GetOutputPort("velocity_reference"), features.GetInputPort("velocity_reference"))
     reference = commander.GetOutputPort("velocity_reference")

@@ -13,7 +13,10 @@ Exported ports (stable names):
              contact_results
 """
 
+from __future__ import annotations
+
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.geometry import (
@@ -45,6 +48,11 @@ from contactkit.systems.t42_camera import (
     planar_pose,
 )
 from contactkit.systems.tendon_transmission import TendonParameters, TendonTransmission
+
+if TYPE_CHECKING:
+    from pydrake.geometry import SceneGraph
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.systems.framework import Context, Diagram
 
 # Fig. 5 of paper 002: the finger types of each gripper variant, (left, right).
 VARIANT_FINGERS = {
@@ -89,7 +97,7 @@ class T42StationScenario:
     grasp_squeeze: float = 30.0
     grasp_depth: float = 0.6
 
-    def validated(self) -> "T42StationScenario":
+    def validated(self) -> T42StationScenario:
         check_choice(self.variant, "variant", VARIANT_FINGERS)
         check_choice(self.object, "object", OBJECTS)
         as_scalar(self.time_step, "time_step", low=1e-5, high=0.02)
@@ -100,7 +108,7 @@ class T42StationScenario:
         return self
 
 
-def add_t42_plant(builder: DiagramBuilder, scenario: T42StationScenario):
+def add_t42_plant(builder: DiagramBuilder, scenario: T42StationScenario) -> tuple[MultibodyPlant, SceneGraph]:
     """Adds the plant and scene graph with hand and object; returns (plant, scene_graph)."""
     plant_config = MultibodyPlantConfig(
         time_step=scenario.time_step,
@@ -140,7 +148,7 @@ def add_t42_plant(builder: DiagramBuilder, scenario: T42StationScenario):
     return plant, scene_graph
 
 
-def make_camera(plant, scene_graph, config: CameraConfig) -> T42CameraSensor:
+def make_camera(plant: MultibodyPlant, scene_graph: SceneGraph, config: CameraConfig) -> T42CameraSensor:
     """The camera with markers on the four finger links and the object, and the outlines of the
     object and of the two distal pads read from the collision geometry."""
     inspector = scene_graph.model_inspector()
@@ -157,7 +165,7 @@ def make_camera(plant, scene_graph, config: CameraConfig) -> T42CameraSensor:
     return T42CameraSensor(bodies, outline_of_shape(shape, X_BG, spacing), pads, config)
 
 
-def MakeT42Station(scenario: T42StationScenario, meshcat: Meshcat | None = None):
+def MakeT42Station(scenario: T42StationScenario, meshcat: Meshcat | None = None) -> Diagram:
     """Builds the T42 station Diagram (named "t42_station"); see the module docstring for ports."""
     scenario = scenario.validated()
     builder = DiagramBuilder()
@@ -190,16 +198,16 @@ def MakeT42Station(scenario: T42StationScenario, meshcat: Meshcat | None = None)
     return diagram
 
 
-def finger_kinematics(station) -> dict:
+def finger_kinematics(station: Diagram) -> dict:
     """{"left", "right"} -> FingerKinematics: the a-priori hand knowledge the features use, read
     from the station's plant (base frames, proximal lengths, joint limits)."""
     plant = station.GetSubsystemByName("plant")
     context = plant.CreateDefaultContext()
     result = {}
     for side in SIDES:
-        instance = plant.GetModelInstanceByName(f"{side}_finger")
-        X_WB = plant.GetFrameByName("base", instance).CalcPoseInWorld(context)
-        joints = [plant.GetJointByName(n, instance) for n in ("proximal_joint", "distal_joint")]
+        instance = plant.GetModelInstanceByName(f"{side}_finger")  # pyright: ignore[reportAttributeAccessIssue]
+        X_WB = plant.GetFrameByName("base", instance).CalcPoseInWorld(context)  # pyright: ignore[reportAttributeAccessIssue]
+        joints = [plant.GetJointByName(n, instance) for n in ("proximal_joint", "distal_joint")]  # pyright: ignore[reportAttributeAccessIssue]
         length = float(np.linalg.norm(joints[1].frame_on_parent().GetFixedPoseInBodyFrame().translation()))
         z_axis = X_WB.rotation().matrix()[:, 2]
         result[side] = FingerKinematics(
@@ -295,7 +303,7 @@ def settle_grasp(scenario: T42StationScenario, closing_speed: float = 1.0) -> Gr
     return GraspState(positions=plant.GetPositions(plant_context).copy(), motor_angles=angles, contact_points=points)  # pyright: ignore[reportAttributeAccessIssue]
 
 
-def pmp_motor_map(station, grasp: GraspState) -> np.ndarray:
+def pmp_motor_map(station: Diagram, grasp: GraspState) -> np.ndarray:
     """The PMPs' simple kinematic model (paper 002 Sec. III-B): the (2, 2) matrix A (rad/s per
     m/s) with [u_left, u_right] = A v for an object velocity v (m/s) at the known grasp.
 
@@ -306,29 +314,29 @@ def pmp_motor_map(station, grasp: GraspState) -> np.ndarray:
     """
     plant = station.GetSubsystemByName("plant")
     context = plant.CreateDefaultContext()
-    plant.SetPositions(context, grasp.positions)
-    world = plant.world_frame()
+    plant.SetPositions(context, grasp.positions)  # pyright: ignore[reportAttributeAccessIssue]
+    world = plant.world_frame()  # pyright: ignore[reportAttributeAccessIssue]
     rows = []
     for side, p_WC in zip(SIDES, grasp.contact_points):
-        instance = plant.GetModelInstanceByName(f"{side}_finger")
-        distal = plant.GetBodyByName("distal", instance).body_frame()
-        p_DC = plant.CalcRelativeTransform(context, distal, world) @ np.append(p_WC, 0.0)
-        J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, distal, p_DC, world, world)
-        columns = [plant.GetJointByName(n, instance).velocity_start() for n in ("proximal_joint", "distal_joint")]
-        drive = station.GetSubsystemByName(f"{side}_tendon").params
+        instance = plant.GetModelInstanceByName(f"{side}_finger")  # pyright: ignore[reportAttributeAccessIssue]
+        distal = plant.GetBodyByName("distal", instance).body_frame()  # pyright: ignore[reportAttributeAccessIssue]
+        p_DC = plant.CalcRelativeTransform(context, distal, world) @ np.append(p_WC, 0.0)  # pyright: ignore[reportAttributeAccessIssue]
+        J = plant.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, distal, p_DC, world, world)  # pyright: ignore[reportAttributeAccessIssue]
+        columns = [plant.GetJointByName(n, instance).velocity_start() for n in ("proximal_joint", "distal_joint")]  # pyright: ignore[reportAttributeAccessIssue]
+        drive = station.GetSubsystemByName(f"{side}_tendon").params  # pyright: ignore[reportAttributeAccessIssue]
         rows.append(np.asarray(drive.pulley_radii) @ np.linalg.inv(J[:2, columns]) / drive.spool_radius)
     return np.array(rows)
 
 
-def start_height(station, scenario: T42StationScenario) -> float:
+def start_height(station: Diagram, scenario: T42StationScenario) -> float:
     """Start height (m) of the object centre: `grasp_depth` of the shorter distal pad below the
     higher distal joint at zero angles, so that both pads can reach it."""
     plant = station.GetSubsystemByName("plant")
     context = plant.CreateDefaultContext()
     heights, lengths = [], []
     for side in SIDES:
-        instance = plant.GetModelInstanceByName(f"{side}_finger")
-        heights.append(plant.GetFrameByName("distal", instance).CalcPoseInWorld(context).translation()[1])
+        instance = plant.GetModelInstanceByName(f"{side}_finger")  # pyright: ignore[reportAttributeAccessIssue]
+        heights.append(plant.GetFrameByName("distal", instance).CalcPoseInWorld(context).translation()[1])  # pyright: ignore[reportAttributeAccessIssue]
         lengths.append(_distal_length(station, instance))
     return float(max(heights) - scenario.grasp_depth * min(lengths))
 
@@ -341,14 +349,14 @@ def _distal_length(station, instance) -> float:
     return float(-X_BG.translation()[1] + shape.radius())
 
 
-def reset_to_grasp(station, context, grasp: GraspState) -> None:
+def reset_to_grasp(station: Diagram, context: Context, grasp: GraspState) -> None:
     """Puts the station's `context` (its own, or its part of a root context) in the known grasp,
     at rest, with the motors at the grasp angles and every other state at its default."""
     station.SetDefaultContext(context)
     plant = station.GetSubsystemByName("plant")
     plant_context = station.GetMutableSubsystemContext(plant, context)
-    plant.SetPositions(plant_context, grasp.positions)
-    plant.SetVelocities(plant_context, np.zeros(plant.num_velocities()))
+    plant.SetPositions(plant_context, grasp.positions)  # pyright: ignore[reportAttributeAccessIssue]
+    plant.SetVelocities(plant_context, np.zeros(plant.num_velocities()))  # pyright: ignore[reportAttributeAccessIssue]
     for side, angle in zip(SIDES, grasp.motor_angles):
         drive = station.GetSubsystemByName(f"{side}_tendon")
-        drive.set_motor_angle(station.GetMutableSubsystemContext(drive, context), float(angle))
+        drive.set_motor_angle(station.GetMutableSubsystemContext(drive, context), float(angle))  # pyright: ignore[reportAttributeAccessIssue]

@@ -11,13 +11,20 @@ saturated at the no-load speed, and stops winding (or yields) when the tension w
 tension set by its torque limit.
 """
 
+from __future__ import annotations
+
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import AffineSystem, Demultiplexer, MatrixGain, Multiplexer, Saturation, ZeroOrderHold
 
 from contactkit.common.validation import as_positive_vector, as_scalar, as_vector
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Context
 
 
 @dataclasses.dataclass
@@ -62,7 +69,7 @@ class TendonParameters:
     spring_stiffness: list[float] = dataclasses.field(default_factory=lambda: [0.06, 0.08])
     spring_rest_angles: list[float] = dataclasses.field(default_factory=lambda: [-0.1, -0.25])
 
-    def validated(self) -> "TendonParameters":
+    def validated(self) -> TendonParameters:
         """Returns self after checking every field; raises ValueError naming the bad one."""
         as_positive_vector(self.pulley_radii, "pulley_radii", 2)
         as_positive_vector(self.spring_stiffness, "spring_stiffness", 2)
@@ -72,7 +79,7 @@ class TendonParameters:
         return self
 
 
-def tendon_tension(motor_angle: float, joint_angles, params: TendonParameters) -> float:
+def tendon_tension(motor_angle: float, joint_angles: ArrayLike, params: TendonParameters) -> float:
     """Tendon tension (N) for a motor angle (rad) and the two joint angles (rad); 0 when slack."""
     q = as_vector(joint_angles, "joint_angles", 2)
     return _tension(as_scalar(motor_angle, "motor_angle"), q[0], q[1], params)
@@ -84,7 +91,9 @@ def tendon_joint_torques(tension: float, params: TendonParameters) -> np.ndarray
     return np.asarray(params.pulley_radii, dtype=float) * t
 
 
-def servo_step(motor_angle: float, velocity_command: float, joint_angles, dt: float, params: TendonParameters) -> float:
+def servo_step(
+    motor_angle: float, velocity_command: float, joint_angles: ArrayLike, dt: float, params: TendonParameters
+) -> float:
     """The servo's next angle: the saturated command integrated over `dt`, held below the angle
     at which the tension reaches the stall tension and inside [0, max_motor_angle]."""
     q = as_vector(joint_angles, "joint_angles", 2)
@@ -190,7 +199,7 @@ class TendonTransmission(Diagram):
     def params(self) -> TendonParameters:
         return self._params
 
-    def set_motor_angle(self, context, angle: float) -> None:
+    def set_motor_angle(self, context: Context, angle: float) -> None:
         """Sets the motor angle (rad) in this system's `context`, e.g. to reset to a grasp."""
         phi = as_scalar(angle, "angle", low=0.0, high=self._params.max_motor_angle)
         self._hold.SetVectorState(self.GetMutableSubsystemContext(self._hold, context), [phi])  # pyright: ignore[reportAttributeAccessIssue]
