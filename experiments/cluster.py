@@ -6,6 +6,11 @@ it checks its options, so an unreachable scheduler is reported before any simula
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from distributed import Client
+
 # A scheduler that does not answer in this long is reported as unreachable (s).
 CONNECT_TIMEOUT = 10.0
 
@@ -16,7 +21,7 @@ class ClusterUnavailable(ValueError):
     """No Dask scheduler answered at the address given."""
 
 
-def connect(address: str):
+def connect(address: str) -> Client:
     """The `distributed.Client` of the scheduler at `address` (one per address and process)."""
     client = _CLIENTS.get(address)
     if client is not None and client.status == "running":

@@ -12,6 +12,7 @@ of the samples before the hand moved) is in `index.csv`, one row per log, to pas
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,13 +21,19 @@ from contactkit.common.joint_log import write_csv_atomic
 from contactkit.common.planar import to_frame
 from contactkit.models import shadow_finger
 
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    from contactkit.experiments.finger_protocol import CollisionRecord
+
 POSE_COLUMNS = ("x", "y", "theta")
 
 
-def collision_log_columns(record) -> dict[str, np.ndarray]:
+def collision_log_columns(record: CollisionRecord) -> dict[str, np.ndarray]:
     """The log columns of one `CollisionRecord`."""
     n = len(record.t)
-    truth_B = np.array([to_frame(pose, p[:2]) for pose, p in zip(record.hand_pose, record.true_point_W_trajectory)])
+    truth_B = np.array([to_frame(pose, p[:2]) for pose, p in zip(record.hand_pose, record.true_point_W_trajectory)])  # pyright: ignore[reportArgumentType]
     link = -2 if record.true_link is None else record.true_link
     return {
         "t": record.t,
@@ -39,7 +46,7 @@ def collision_log_columns(record) -> dict[str, np.ndarray]:
     }
 
 
-def export_collision_logs(folder, records) -> Path:
+def export_collision_logs(folder: str | os.PathLike, records: Sequence[CollisionRecord]) -> Path:
     """Writes one log per record with at least one sample, and `index.csv` (file, split,
     location, trial, rest posture); returns the folder."""
     folder = Path(folder)

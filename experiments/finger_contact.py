@@ -14,6 +14,7 @@ import dataclasses
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from contactkit.common.files import write_json_atomic
 from contactkit.common.scenario import scenario_to_dict
@@ -44,6 +45,13 @@ from contactkit.experiments.sweep import Chunk, ChunkStore, ResumeMismatch, Swee
 from contactkit.models import shadow_finger
 from contactkit.systems.finger_station import FingerStationScenario
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain, shadow_finger_model_based
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    from contactkit.experiments.finger_locations import ContactLocation
+    from contactkit.experiments.finger_protocol import CollisionRecord
 
 SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios" / "finger_contact.yaml"
 FOLDER = "finger_contact"
@@ -110,7 +118,7 @@ def check(scenario: FingerContactScenario) -> None:
         as_index(count, "locations_per_link", 1, 100)
 
 
-def plan_trials(scenario: FingerContactScenario, locations) -> list[CollisionTrial]:
+def plan_trials(scenario: FingerContactScenario, locations: Sequence[ContactLocation]) -> list[CollisionTrial]:
     """Every collision of the reproduction, in a fixed order."""
     trials = []
     for split, count in (("train", scenario.train_trials_per_location), ("test", scenario.test_trials_per_location)):
@@ -120,13 +128,20 @@ def plan_trials(scenario: FingerContactScenario, locations) -> list[CollisionTri
     return trials
 
 
-def collision_job(station, protocol, trials) -> Chunk:
+def collision_job(
+    station: FingerStationScenario, protocol: CollisionProtocol, trials: Sequence[CollisionTrial]
+) -> Chunk:
     """Runs `trials` one after another in one station; the chunk holds their records."""
     runner = FingerCollisionRunner(station, protocol)
     return Chunk(collision_arrays([runner.run(trial) for trial in trials]))
 
 
-def run_collisions(scenario: FingerContactScenario, trials, folder, settings: SweepSettings | None = None):
+def run_collisions(
+    scenario: FingerContactScenario,
+    trials: Sequence[CollisionTrial],
+    folder: Path,
+    settings: SweepSettings | None = None,
+) -> list[CollisionRecord]:
     """Runs `trials` as a sweep of `scenario.chunk`-collision jobs saved in `folder` (reusing the
     chunks there) and returns the records in the order of `trials`; the result depends neither
     on the split nor on where the jobs ran."""
@@ -154,7 +169,7 @@ def run_collisions(scenario: FingerContactScenario, trials, folder, settings: Sw
     return records
 
 
-def evaluate(records, ctx: MethodContext, methods=None) -> dict:
+def evaluate(records: Sequence[CollisionRecord], ctx: MethodContext, methods: dict | None = None) -> dict:
     """Per method: the Table 3-5 histogram and the Table 6 figures on the test collisions."""
     methods = methods or METHODS
     test = [r for r in records if r.trial.split == "test" and r.trial.location > 0]
@@ -178,7 +193,13 @@ def evaluate(records, ctx: MethodContext, methods=None) -> dict:
     return results
 
 
-def run(scenario: FingerContactScenario, out_dir, *, record: bool = False, settings: SweepSettings | None = None):
+def run(
+    scenario: FingerContactScenario,
+    out_dir: str | os.PathLike,
+    *,
+    record: bool = False,
+    settings: SweepSettings | None = None,
+) -> Path:
     """Runs the reproduction into `out_dir` (reusing the chunks already there); returns it."""
     from contactkit.experiments.finger_report import write_report  # matplotlib only when reporting
 
@@ -255,7 +276,7 @@ def run(scenario: FingerContactScenario, out_dir, *, record: bool = False, setti
     return out
 
 
-def headline(out_dir) -> str:
+def headline(out_dir: str | os.PathLike) -> str:
     """Table 6's figures, ours beside the paper's, from the run's metrics.json."""
     metrics = json.loads((Path(out_dir) / "metrics.json").read_text())
     lines = [f"{'paper 000, Table 6 (percent)':34s} {'exact':>13s} {'link':>13s} {'indeterminate':>13s}"]

@@ -9,10 +9,16 @@ of producing wrong records.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from contactkit.common.files import DatasetError, FieldSpec, load_dataset, save_dataset
 from contactkit.experiments.finger_protocol import CollisionRecord, CollisionTrial
+
+if TYPE_CHECKING:
+    import os
+    from pathlib import Path
 
 SCHEMA = "contactkit.finger_collisions"
 VERSION = 1
@@ -45,7 +51,7 @@ FIELDS = {
 }
 
 
-def save_collisions(path, records: list[CollisionRecord], scenario: dict, seed: int):
+def save_collisions(path: str | os.PathLike, records: list[CollisionRecord], scenario: dict, seed: int) -> Path:
     """Writes `records` (ragged trajectories concatenated with offsets)."""
     return save_dataset(path, collision_arrays(records), schema=SCHEMA, version=VERSION, scenario=scenario, seed=seed)
 
@@ -76,7 +82,7 @@ def collision_arrays(records: list[CollisionRecord]) -> dict[str, np.ndarray]:
     }
 
 
-def load_collisions(path) -> tuple[list[CollisionRecord], dict]:
+def load_collisions(path: str | os.PathLike) -> tuple[list[CollisionRecord], dict]:
     """Reads records written by `save_collisions`; returns (records, header).
 
     Raises:
@@ -87,7 +93,7 @@ def load_collisions(path) -> tuple[list[CollisionRecord], dict]:
     return collision_records(a, path), header
 
 
-def collision_records(a: dict[str, np.ndarray], path) -> list[CollisionRecord]:
+def collision_records(a: dict[str, np.ndarray], path: str | os.PathLike) -> list[CollisionRecord]:
     """The records of arrays checked against `FIELDS` (read from `path`), with their offsets
     checked to cut the sample axis into one piece per record."""
     n_records, n_samples, n_joints = len(a["location"]), len(a["t"]), a["q"].shape[1]

@@ -214,7 +214,7 @@ class DemoTrialRunner:
         context = simulator.get_mutable_context()
         self.diagram.SetDefaultContext(context)
         SetProbingDemoInitialState(
-            self.demo,
+            self.demo,  # pyright: ignore[reportArgumentType]
             context,
             placement.obstacle_in_B(self.knowledge.geometry),
             placement.drift,

@@ -18,6 +18,7 @@ estimator.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -38,6 +39,9 @@ from contactkit.systems.finger_station import (
     true_stiffness,
 )
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 # Ground-truth body name -> link index (0 palm .. 3 MF1; -1 the rigid forearm).
 LINK_OF_BODY = {"palm": 0, "mf3": 1, "mf2": 2, "mf1": 3, "forearm": -1}
@@ -138,7 +142,7 @@ class FingerCollisionRunner:
         seed = derived_seed(self.scenario.seed, "encoder", trial.split, trial.location, trial.index)
         return shadow_finger.EXPLORATORY_POSTURE + drift, float(pole_y), seed
 
-    def reset(self, rest_posture, pole_in_B, encoder_seed: int) -> None:
+    def reset(self, rest_posture: ArrayLike, pole_in_B: ArrayLike, encoder_seed: int) -> None:
         """Puts the station at time 0 with the hand at rest and the pole at `pole_in_B`."""
         self.context.SetTime(0.0)
         rest_posture = as_vector(rest_posture, "rest_posture", 4)
@@ -147,7 +151,7 @@ class FingerCollisionRunner:
         self._V_port.FixValue(self.context, np.zeros(6))
         self.simulator.Initialize()
 
-    def command_velocity(self, V_WH) -> None:
+    def command_velocity(self, V_WH: ArrayLike) -> None:
         self._V_port.FixValue(self.context, as_vector(V_WH, "V_WH", 6))
 
     def advance(self, duration: float) -> None:

@@ -11,6 +11,10 @@ from __future__ import annotations
 
 import contextlib
 import signal
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
 
 
 class Interrupted(BaseException):
@@ -34,7 +38,7 @@ def _raise(signum, _frame):
 
 
 @contextlib.contextmanager
-def interruptible():
+def interruptible() -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM raise `Interrupted`; on the way out the local worker
     processes are ended and the previous handlers restored."""
     previous = {s: signal.signal(s, _raise) for s in (signal.SIGINT, signal.SIGTERM)}

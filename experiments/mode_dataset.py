@@ -10,6 +10,7 @@ labels.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from contactkit.common.files import DatasetError, FieldSpec, load_dataset, save_
 from contactkit.estimators.mode_features import BASELINE_NAMES, FEATURE_NAMES
 from contactkit.systems.mode_labeller import MODES
 from contactkit.systems.t42_station import OBJECTS, VARIANT_FINGERS
+
+if TYPE_CHECKING:
+    import os
 
 SCHEMA = "contactkit.t42_mode_samples"
 VERSION = 2  # 2 stores the feature names
@@ -34,7 +38,7 @@ FIELDS = {
 }
 
 
-def save_mode_samples(path, arrays: dict, scenario: dict, seed: int) -> Path:
+def save_mode_samples(path: str | os.PathLike, arrays: dict, scenario: dict, seed: int) -> Path:
     """Writes the sample arrays (`FIELDS` without the names, which are added here) atomically."""
     payload = dict(arrays)
     payload["feature_names"] = np.array(FEATURE_NAMES)
@@ -42,7 +46,7 @@ def save_mode_samples(path, arrays: dict, scenario: dict, seed: int) -> Path:
     return save_dataset(path, payload, schema=SCHEMA, version=VERSION, scenario=scenario, seed=seed)
 
 
-def load_mode_samples(path) -> tuple[dict, dict]:
+def load_mode_samples(path: str | os.PathLike) -> tuple[dict, dict]:
     """Reads a file written by `save_mode_samples`; returns (arrays, header).
 
     Raises:

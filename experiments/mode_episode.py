@@ -65,7 +65,7 @@ class EpisodeRunner:
             station_scenario, self.grasp, pmp_speed, classifier, feature_indices, supervisor, meshcat
         )
         self.station = self.diagram.GetSubsystemByName("station")
-        self.fingers = finger_kinematics(self.station)
+        self.fingers = finger_kinematics(self.station)  # pyright: ignore[reportArgumentType]
         self.feature_params = MechanicsFeatureParams()
         self.context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
@@ -81,7 +81,7 @@ class EpisodeRunner:
         d, ctx = self.diagram, self.context
         d.SetDefaultContext(ctx)
         ctx.SetTime(0.0)
-        reset_to_grasp(self.station, d.GetMutableSubsystemContext(self.station, ctx), self.grasp)
+        reset_to_grasp(self.station, d.GetMutableSubsystemContext(self.station, ctx), self.grasp)  # pyright: ignore[reportArgumentType]
         camera = self.station.GetSubsystemByName("camera")  # pyright: ignore[reportAttributeAccessIssue]
         camera.SetNoiseSeed(camera.GetMyMutableContextFromRoot(ctx), seed, episode)
         schedule = random_schedule(seed, episode, duration)
@@ -110,7 +110,7 @@ class EpisodeRunner:
             if self.tap is not None:
                 self.tap.observe(s_ctx, recent, reference_port.Eval(c_ctx), schedule.segment_start(t))
             tips = {s: obs.markers[f"{s}_distal"] for s in ("left", "right")}  # pyright: ignore[reportAttributeAccessIssue]
-            for event in labeller.step(obs.time, pose, tips, schedule.segment_start(t)) if ended == "timeout" else []:  # pyright: ignore[reportAttributeAccessIssue]
+            for event in labeller.step(obs.time, pose, tips, schedule.segment_start(t)) if ended == "timeout" else []:  # pyright: ignore[reportArgumentType, reportAttributeAccessIssue]
                 chosen = next((f for f in recent if abs(f[0] - event.sample_time) < 1e-9), None)
                 if chosen is not None:
                     features, baseline = observation_features(chosen[1], self.fingers, chosen[2], self.feature_params)  # pyright: ignore[reportGeneralTypeIssues]

@@ -26,15 +26,21 @@ import json
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from contactkit.common.files import write_json_atomic, write_text_atomic
 
+if TYPE_CHECKING:
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+
 CONFIDENCE = 0.95
 
 
-def t_interval(values, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
+def t_interval(values: ArrayLike, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
     """(mean, lo, hi) of the Student-t interval of the mean of `values` (finite numbers).
 
     One value has no interval: lo = hi = NaN.
@@ -80,7 +86,7 @@ def _vector_summary(vectors: list[list]) -> dict:
     }
 
 
-def aggregate(trees: list):
+def aggregate(trees: list) -> Any:
     """The per-seed metric trees (same structure) summarised leaf by leaf (module docstring).
 
     Returns None for a node with nothing numeric in it (strings, flags).

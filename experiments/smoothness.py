@@ -12,13 +12,17 @@ bump gives about -1.4); intermittent ones are more negative.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from contactkit.common.validation import as_index, as_scalar, as_vector
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
-def sparc(speed, fs: float, padlevel: int = 4, fc: float = 10.0, amp_th: float = 0.05) -> float:
+
+def sparc(speed: ArrayLike, fs: float, padlevel: int = 4, fc: float = 10.0, amp_th: float = 0.05) -> float:
     """SPARC of `speed` (any unit, sampled at `fs` Hz); dimensionless, <= 0.
 
     Args:
