@@ -22,11 +22,17 @@ and the side of the true contact's bin.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from contactkit.experiments.finger_locations import ContactBins, ContactLocation
 from contactkit.models import shadow_finger
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from contactkit.experiments.finger_protocol import CollisionRecord
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,7 +87,7 @@ def table6_metrics(
     }
 
 
-def localisation_error_mm(output: MethodOutput, record) -> float:
+def localisation_error_mm(output: MethodOutput, record: CollisionRecord) -> float:
     """Distance (mm) in the world plane between a method's point and the true contact then."""
     if output.point_W is None or record.true_point_W_trajectory is None:
         return float("nan")
@@ -96,7 +102,7 @@ def on_knuckle(link: int, distance: float) -> bool:
     return bool(distance < radius or distance > shadow_finger.LINK_LENGTHS[link] - radius)
 
 
-def rates_vs_truth(outputs: list[MethodOutput], records, bins: ContactBins) -> dict:
+def rates_vs_truth(outputs: list[MethodOutput], records: Sequence[CollisionRecord], bins: ContactBins) -> dict:
     """Beyond Table 6, against the ground truth at the end of the push (the contact may have slid
     off the tested location's link, or across the left/right split): percent of determinate
     outputs naming the true link, over all of them and over those whose true contact is off the
@@ -105,8 +111,8 @@ def rates_vs_truth(outputs: list[MethodOutput], records, bins: ContactBins) -> d
     judged = [
         (o, r) for o, r in zip(outputs, records) if o.bin is not None and r.true_link is not None and r.true_link >= 1
     ]
-    links = [(o.link == r.true_link, on_knuckle(r.true_link, r.true_distance)) for o, r in judged]
-    true_bins = [(o.bin, bins.bin_of_point(r.true_link, r.true_distance)) for o, r in judged]
+    links = [(o.link == r.true_link, on_knuckle(r.true_link, r.true_distance)) for o, r in judged]  # pyright: ignore[reportArgumentType]
+    true_bins = [(o.bin, bins.bin_of_point(r.true_link, r.true_distance)) for o, r in judged]  # pyright: ignore[reportArgumentType]
     sides = [bins.side(b) == bins.side(t) for b, t in true_bins if t is not None]  # pyright: ignore[reportArgumentType]
 
     def rate(hits):

@@ -26,6 +26,7 @@ import collections
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,11 +38,24 @@ from contactkit.experiments.paper000_tables import TABLE_3_CLOSED_FORM
 from contactkit.models import shadow_finger
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain
 
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Callable, Iterable, Sequence
+
+    from numpy.typing import ArrayLike
+
+    from contactkit.experiments.finger_locations import ContactLocation
+    from contactkit.experiments.finger_protocol import CollisionRecord
+
+    PerRecord = Callable[[CollisionRecord], ArrayLike]
+
 CAUSES = ("ok", "s<0", "s>L", "no bin", "degenerate", "no onset")
 LINK_NAMES = {1: "MF3", 2: "MF2", 3: "MF1"}
 
 
-def closed_form_cause(q, q0, stiffness, link: int, bins: ContactBins, onset: bool = True) -> str:
+def closed_form_cause(
+    q: ArrayLike, q0: ArrayLike, stiffness: ArrayLike, link: int, bins: ContactBins, onset: bool = True
+) -> str:
     """Which of CAUSES the closed form given `link` meets on the final posture q (rest q0)."""
     if not onset:
         return "no onset"
@@ -73,7 +87,15 @@ def _test_records(records):
     return [r for r in records if r.trial.split == "test" and r.trial.location > 0]
 
 
-def cause_breakdown(records, locations, bins: ContactBins, stiffness, final=None, rest=None, k=None) -> dict:
+def cause_breakdown(
+    records: Sequence[CollisionRecord],
+    locations: Sequence[ContactLocation],
+    bins: ContactBins,
+    stiffness: ArrayLike,
+    final: PerRecord | None = None,
+    rest: PerRecord | None = None,
+    k: PerRecord | None = None,
+) -> dict:
     """Percent of each cause per link (and "all") over the test collisions. `final`, `rest` and
     `k` replace the final posture, the rest posture and the stiffness per record (default: what
     the robot measured and identified)."""
@@ -88,7 +110,13 @@ def cause_breakdown(records, locations, bins: ContactBins, stiffness, final=None
     return _shares(by_link)
 
 
-def input_ablation(records, locations, bins, stiffness, last: int = 10) -> dict:
+def input_ablation(
+    records: Sequence[CollisionRecord],
+    locations: Sequence[ContactLocation],
+    bins: ContactBins,
+    stiffness: ArrayLike,
+    last: int = 10,
+) -> dict:
     """Indeterminate percent per link: as run, final posture averaged over the last `last`
     encoder samples, the plant's true rest posture, the plant's true stiffness."""
     variants = {
@@ -104,7 +132,9 @@ def input_ablation(records, locations, bins, stiffness, last: int = 10) -> dict:
     return out
 
 
-def synthetic_displacement(geometry: CompliantChain, q, link: int, distance: float, force_B, stiffness) -> np.ndarray:
+def synthetic_displacement(
+    geometry: CompliantChain, q: np.ndarray, link: int, distance: float, force_B: ArrayLike, stiffness: np.ndarray
+) -> np.ndarray:
     """dq_i = ((o_c - o_i) × F) / k_i for i <= link (Section V's torque balance), 0 beyond: the
     joint displacement a force F (N, in B) at `distance` (m) along `link` causes in the chain."""
     origins, _ = geometry.link_poses(q)
@@ -124,7 +154,9 @@ def _force_in_B(record) -> np.ndarray:
     return np.array([c * fx + s * fy, -s * fx + c * fy])
 
 
-def off_link_split(records, locations, bins, stiffness) -> dict:
+def off_link_split(
+    records: Sequence[CollisionRecord], locations: Sequence[ContactLocation], bins: ContactBins, stiffness: ArrayLike
+) -> dict:
     """Per link: indeterminate percent of the test collisions whose contact at the end of the
     push is on the tested link, and of those that ended on another link (rolled onto a knuckle),
     with their share."""
@@ -149,7 +181,13 @@ def off_link_split(records, locations, bins, stiffness) -> dict:
 FRICTION_SCALES = (0.0, 1.0 / 6.0, 1.0 / 3.0, 0.5, 2.0 / 3.0, 1.0)
 
 
-def friction_counterfactual(records, locations, bins, geometry: CompliantChain, scales=FRICTION_SCALES) -> dict:
+def friction_counterfactual(
+    records: Sequence[CollisionRecord],
+    locations: Sequence[ContactLocation],
+    bins: ContactBins,
+    geometry: CompliantChain,
+    scales: Sequence[float] = FRICTION_SCALES,
+) -> dict:
     """Per link, over test collisions whose final contact is on the tested link: the median
     angle of the true force from the link normal (deg), and the closed form's indeterminate
     percent on synthesised displacements with the force's tangential part scaled by each of
@@ -183,7 +221,7 @@ def friction_counterfactual(records, locations, bins, geometry: CompliantChain, 
     return out
 
 
-def paper_indeterminate_by_link(locations) -> dict:
+def paper_indeterminate_by_link(locations: Sequence[ContactLocation]) -> dict:
     """The paper's indeterminate percent per link from Table 3's last row (locations numbered as
     ours: 1-4 on MF1, 5-7 on MF2, 8-10 on MF3)."""
     counts = TABLE_3_CLOSED_FORM.sum(axis=0)
@@ -195,7 +233,7 @@ def paper_indeterminate_by_link(locations) -> dict:
     return out
 
 
-def analyse(folders) -> dict:
+def analyse(folders: Iterable[str | os.PathLike]) -> dict:
     """The three measurements over the collisions of every folder (seeds pooled)."""
     geometry = shadow_finger_chain()
     locations = design_contact_locations(geometry, shadow_finger.EXPLORATORY_POSTURE, [4, 3, 3])

@@ -22,12 +22,18 @@ and 5-10 are the paper's "right" and "left" (Section IX).
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from contactkit.common.planar import closest_boundary_point, ray_hit_distance
 from contactkit.common.validation import as_index, as_scalar, as_vector
 from contactkit.estimators.chain import CompliantChain
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
 
 POLE_RADIUS = 0.01  # paper 000, Section IV
 FOREARM_RADIUS = 0.0381  # paper 000, Table 1: 7.62 cm diameter
@@ -45,7 +51,7 @@ class FirstContact:
     pole_x: float  # x of the pole's centre in B at first touch (m)
 
 
-def first_contact(geometry: CompliantChain, q, y: float, pole_radius: float = POLE_RADIUS) -> FirstContact:
+def first_contact(geometry: CompliantChain, q: ArrayLike, y: float, pole_radius: float = POLE_RADIUS) -> FirstContact:
     """The first contact of a pole at lateral offset `y` (m, in B) with the hand at posture q."""
     y = as_scalar(y, "y")
     start = np.array([1.0, y])  # far ahead of the finger, moving towards the hand
@@ -94,14 +100,14 @@ def tip_coordinate(geometry: CompliantChain, link: int, s: float) -> float:
 
 def exposed_ranges(
     geometry: CompliantChain,
-    q,
-    y_range=(-FOREARM_RADIUS - POLE_RADIUS, FOREARM_RADIUS + POLE_RADIUS),
+    q: ArrayLike,
+    y_range: tuple[float, float] = (-FOREARM_RADIUS - POLE_RADIUS, FOREARM_RADIUS + POLE_RADIUS),
     samples: int = 961,
-):
+) -> dict[int, tuple[tuple[float, float], tuple[float, float]]]:
     """Per phalanx: the (y_min, y_max) of pole offsets in `y_range` (default: the collision region)
     whose first contact is on it, and the (s_min, s_max) stretch of the link touched there (clipped
     to the link)."""
-    ys = np.linspace(*y_range, samples)  # pyright: ignore[reportCallIssue]
+    ys = np.linspace(*y_range, samples)
     contacts = [first_contact(geometry, q, y) for y in ys]
     ranges = {}
     for link in range(1, geometry.num_links):
@@ -115,7 +121,9 @@ def exposed_ranges(
     return ranges
 
 
-def design_contact_locations(geometry: CompliantChain, q, per_link=(4, 3, 3)) -> list[ContactLocation]:
+def design_contact_locations(
+    geometry: CompliantChain, q: ArrayLike, per_link: Sequence[int] = (4, 3, 3)
+) -> list[ContactLocation]:
     """The contact locations on the exposed stretch of each phalanx, numbered from the fingertip.
 
     per_link: how many on MF1, MF2, MF3 (in that order).
@@ -212,7 +220,7 @@ def design_bins(geometry: CompliantChain, locations: list[ContactLocation]) -> C
     return ContactBins(edges, link_ranges, right, total)
 
 
-def covered_band(geometry: CompliantChain, q, half_width: float, samples: int = 1601) -> tuple[float, float]:
+def covered_band(geometry: CompliantChain, q: ArrayLike, half_width: float, samples: int = 1601) -> tuple[float, float]:
     """The interval of pole offsets y in [-half_width, half_width] around y = 0 within which every
     pole touches a phalanx (MF3, MF2 or MF1) first: Section IV's detectable band (m)."""
     ys = np.linspace(-half_width, half_width, samples)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,9 @@ from contactkit.experiments.finger_evaluation import MethodOutput
 from contactkit.experiments.finger_locations import ContactBins, ContactLocation
 from contactkit.experiments.finger_protocol import CollisionRecord
 from contactkit.models import shadow_finger
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,7 +58,7 @@ def train_classifiers(records: list[CollisionRecord]) -> dict:
         return {metric: NearestMeanContactClassifier(metric=metric).fit(X, y) for metric in METRICS}
 
 
-def surface_point(geometry: CompliantChain, q, estimate: ContactEstimate) -> np.ndarray:
+def surface_point(geometry: CompliantChain, q: ArrayLike, estimate: ContactEstimate) -> np.ndarray:
     """The surface point of a centre-line estimate: offset by the phalanx radius on the side the
     force comes from (the force pushes into the finger)."""
     _, angles = geometry.link_poses(q)
@@ -83,7 +87,7 @@ def output_from_estimate(
     return MethodOutput(b, estimate.link, from_frame(record.hand_pose[sample], point_B), sample)
 
 
-def closed_form_estimate(q, q0, stiffness, link: int | None) -> ContactEstimate:
+def closed_form_estimate(q: ArrayLike, q0: ArrayLike, stiffness: ArrayLike, link: int | None) -> ContactEstimate:
     """Section V as the paper applies it: frictionless on MF3 (two unknowns), with friction on
     MF2 and MF1 (three unknowns); without a given link, the determinate fit with the smallest
     residual over the three phalanges."""
