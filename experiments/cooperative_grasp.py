@@ -9,10 +9,13 @@ Writes `metrics.json`, `report.md`, trajectory figures, the trial logs and, with
 Meshcat recording per method into OUT/cooperative_grasp/.
 """
 
+from __future__ import annotations
+
 import dataclasses
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,6 +36,10 @@ from contactkit.experiments.cooperative_trial import PlateKinematics, run_trial,
 from contactkit.experiments.sweep import Chunk, ChunkStore, SweepSettings, Task, run_sweep
 from contactkit.systems.cooperative_station import CooperativeStationScenario
 from contactkit.systems.human_partner import SubjectParameters, SubjectPopulation, draw_subject
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
 
 SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios" / "cooperative_grasp.yaml"
 EXPERIMENTS = ("characterization", "pick_and_place")
@@ -182,7 +189,10 @@ def _trial_metrics(chunk: Chunk) -> dict:
 
 
 def run_protocol(
-    scenario: CooperativeGraspScenario, out_dir: Path, specs=None, settings: SweepSettings | None = None
+    scenario: CooperativeGraspScenario,
+    out_dir: Path,
+    specs: Sequence[TrialSpec] | None = None,
+    settings: SweepSettings | None = None,
 ) -> list[tuple[TrialSpec, dict]]:
     """Runs `specs` (default: every trial) as a sweep whose chunks are the trial logs
     `out_dir/trials/<name>.npz` (reusing those there); returns (spec, metrics)."""
@@ -205,7 +215,7 @@ def _mean_std(values) -> dict:
     return {"mean": float(values.mean()), "std": float(values.std(ddof=1)) if values.size > 1 else 0.0}
 
 
-def summarize(results) -> dict:
+def summarize(results: Sequence[tuple[TrialSpec, dict]]) -> dict:
     """metrics.json, shaped as issue 4 asks: Table I per axis and method; Table II and the extras."""
     out = {"characterization": {}, "pick_and_place": {}}
     for axis in AXES:
@@ -235,7 +245,7 @@ def summarize(results) -> dict:
     return out
 
 
-def record_meshcat(specs, out_dir: Path, timeout_factor: float) -> list[Path]:
+def record_meshcat(specs: Sequence[TrialSpec], out_dir: Path, timeout_factor: float) -> list[Path]:
     """One Meshcat recording per method (the first pick-and-place subject), as static HTML."""
     from pydrake.geometry import Meshcat
 
@@ -264,7 +274,11 @@ def check(scenario: CooperativeGraspScenario) -> None:
 
 
 def run(
-    scenario: CooperativeGraspScenario, out_dir, *, record: bool = True, settings: SweepSettings | None = None
+    scenario: CooperativeGraspScenario,
+    out_dir: str | os.PathLike,
+    *,
+    record: bool = True,
+    settings: SweepSettings | None = None,
 ) -> Path:
     """Runs the reproduction into `out_dir` (reusing the trial files there); returns it. Each
     method's first pick-and-place trial is recorded in Meshcat (`record`)."""
@@ -285,7 +299,7 @@ def run(
     return out_dir
 
 
-def headline(out_dir) -> str:
+def headline(out_dir: str | os.PathLike) -> str:
     """Table II (and Table I's times), ours beside the paper's, from the run's metrics.json."""
     metrics = json.loads((Path(out_dir) / "metrics.json").read_text())
     lines = [f"{'paper 001':34s} {'SP paper':>9s} {'SP ours':>9s} {'EP paper':>9s} {'EP ours':>9s}"]

@@ -15,7 +15,10 @@ dominate the paper's |ω| of 0.0003-0.008 rad/s. Logging at 100 Hz keeps it belo
 the filter removes it instead of aliasing it into the band.
 """
 
+from __future__ import annotations
+
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
@@ -39,6 +42,9 @@ from contactkit.systems.cooperative_station import (
     carry_task,
     initial_contact_pose,
 )
+
+if TYPE_CHECKING:
+    from pydrake.geometry import Meshcat
 
 LOG_RATE = 100.0  # Hz, the F/T and controller rate
 MOTION_BAND = 10.0  # Hz: SPARC's cut-off (Balasubramanian et al. 2015), the voluntary-movement band
@@ -77,7 +83,10 @@ class TrialLog:
 
 
 def run_trial(
-    scenario: CooperativeStationScenario, timeout_factor: float = 3.0, hold_time: float = 1.0, meshcat=None
+    scenario: CooperativeStationScenario,
+    timeout_factor: float = 3.0,
+    hold_time: float = 1.0,
+    meshcat: Meshcat | None = None,
 ) -> TrialLog:
     """Simulates one trial until arrival + `hold_time` or start + timeout_factor·duration."""
     builder = DiagramBuilder()

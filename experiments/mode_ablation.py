@@ -21,6 +21,7 @@ quota; the counts are reported.
 from __future__ import annotations
 
 import collections
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,6 +30,12 @@ from contactkit.estimators.mode_features import BASELINE_NAMES, FEATURE_NAMES
 from contactkit.systems.mode_feature_system import observation_features
 from contactkit.systems.mode_labeller import MODES
 from contactkit.systems.mode_oracle import GroundTruthLabeller, GroundTruthReader, ground_truth_features
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Context
 
 SOURCES = ("rules_camera", "oracle_labels", "oracle_features", "both")
 
@@ -64,7 +71,7 @@ class GroundTruthTap:
         self.ended = None
         self._pending = None
 
-    def observe(self, context, recent, reference, segment_start: float) -> None:
+    def observe(self, context: Context, recent: Sequence[tuple], reference: ArrayLike, segment_start: float) -> None:
         """Reads the station's `context` after the runner took a camera frame, and labels the
         previous read: a camera frame is rendered from the state at its update time, which the
         runner sees one frame later, so `recent` (the runner's visible frames: time,
@@ -92,7 +99,7 @@ class GroundTruthTap:
         pads falls 1 cm in 45 ms; a stop the rules saw is seen at the same frame)."""
         return self.ended is not None or since_rules_ended >= self.GRACE
 
-    def features_at(self, time: float, reference):
+    def features_at(self, time: float, reference: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """(A, baseline, state) from the ground truth of the frame at `time`, or None if it is
         not kept; state is [held, blocked, largest pad slip speed (m/s)] (GroundTruthFrame)."""
         frame = next((f for t, f in self.frames.items() if abs(t - time) < 1e-9), None)
@@ -159,13 +166,13 @@ class OracleQuotas:
         }
 
 
-def confusion(y_true, y_pred) -> dict:
+def confusion(y_true: ArrayLike, y_pred: ArrayLike) -> dict:
     """{true mode: {predicted mode: count}} over MODES."""
     y_true, y_pred = np.asarray(y_true), np.asarray(y_pred)
     return {a: {b: int(np.sum((y_true == a) & (y_pred == b))) for b in MODES} for a in MODES}
 
 
-def score(X, y, variant, obj, train_variant: str, seed: int) -> dict:
+def score(X: np.ndarray, y: np.ndarray, variant: np.ndarray, obj: np.ndarray, train_variant: str, seed: int) -> dict:
     """RF transfer accuracy (all features), per mode, per test (variant, object), the confusion
     matrix, 5-fold CV on the training gripper, and the class counts."""
     train = variant == train_variant

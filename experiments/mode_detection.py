@@ -16,6 +16,7 @@ import dataclasses
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from contactkit.common.validation import as_index, as_scalar, check_choice
 from contactkit.experiments.mode_episode import OBJECTS, VARIANTS, EpisodeRunner, record_episode
@@ -33,6 +34,10 @@ from contactkit.systems.mode_labeller import MODES, LabelRules
 from contactkit.systems.mode_oracle import OracleThresholds
 from contactkit.systems.t42_mode_diagram import SupervisorConfig
 from contactkit.systems.t42_station import T42StationScenario
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Iterable
 
 __all__ = ["EpisodeRunner", "ModeDetectionScenario", "collect", "next_batch", "record_episode", "run", "task_quotas"]
 
@@ -161,7 +166,7 @@ def check(scenario: ModeDetectionScenario) -> None:
         raise ValueError("train_quota: every quota is 0, nothing to train on")
 
 
-def check_training_points(train_modes, scenario: ModeDetectionScenario) -> None:
+def check_training_points(train_modes: Iterable, scenario: ModeDetectionScenario) -> None:
     """Refuses a collection that the episode budget left with too few training points of a mode
     for the cross-validation (the quotas themselves may fall short: metrics["quota_shortfall"])."""
     train_modes = [str(m) for m in train_modes]
@@ -174,7 +179,13 @@ def check_training_points(train_modes, scenario: ModeDetectionScenario) -> None:
             )
 
 
-def run(scenario: ModeDetectionScenario, out_dir, *, record: bool = False, settings: SweepSettings | None = None):
+def run(
+    scenario: ModeDetectionScenario,
+    out_dir: str | os.PathLike,
+    *,
+    record: bool = False,
+    settings: SweepSettings | None = None,
+) -> Path:
     """Runs the reproduction into `out_dir` (reusing the chunks already there); returns it."""
     from contactkit.common.files import write_json_atomic, write_text_atomic
     from contactkit.common.scenario import scenario_to_dict
@@ -236,7 +247,7 @@ def run(scenario: ModeDetectionScenario, out_dir, *, record: bool = False, setti
     return out
 
 
-def headline(out_dir) -> str:
+def headline(out_dir: str | os.PathLike) -> str:
     """The run's headline table, from its metrics.json."""
     from contactkit.experiments.mode_report import headline as table
 

@@ -11,6 +11,7 @@ import collections
 import dataclasses
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -29,6 +30,13 @@ from contactkit.systems.t42_station import (
     reset_to_grasp,
     settle_grasp,
 )
+
+if TYPE_CHECKING:
+    from typing import Any
+
+    from pydrake.geometry import Meshcat
+
+    from contactkit.systems.mode_oracle import OracleThresholds
 
 VARIANTS = tuple(VARIANT_FINGERS)  # LPLD, SPLD, LPSD: their order numbers the random streams
 
@@ -108,7 +116,7 @@ class EpisodeRunner:
                 pose = obs.markers["object"]  # pyright: ignore[reportAttributeAccessIssue]
                 recent.append((obs.time, obs, reference_port.Eval(c_ctx).copy()))  # pyright: ignore[reportAttributeAccessIssue]
             if self.tap is not None:
-                self.tap.observe(s_ctx, recent, reference_port.Eval(c_ctx), schedule.segment_start(t))
+                self.tap.observe(s_ctx, recent, reference_port.Eval(c_ctx), schedule.segment_start(t))  # pyright: ignore[reportArgumentType]
             tips = {s: obs.markers[f"{s}_distal"] for s in ("left", "right")}  # pyright: ignore[reportAttributeAccessIssue]
             for event in labeller.step(obs.time, pose, tips, schedule.segment_start(t)) if ended == "timeout" else []:  # pyright: ignore[reportArgumentType, reportAttributeAccessIssue]
                 chosen = next((f for f in recent if abs(f[0] - event.sample_time) < 1e-9), None)
@@ -137,8 +145,15 @@ _RUNNERS = threading.local()
 
 
 def worker_runner(
-    scenario, variant: str, obj: str, *, model=None, model_tag: str = "", supervised: bool = False, oracle=None
-):
+    scenario,
+    variant: str,
+    obj: str,
+    *,
+    model: Any = None,
+    model_tag: str = "",
+    supervised: bool = False,
+    oracle: OracleThresholds | None = None,
+) -> EpisodeRunner:
     """This worker thread's runner for (variant, object), with the classifier `model` (named by
     `model_tag`, the same for every task of a run), the supervisor if `supervised`, and the
     ablation's ground-truth tap if `oracle` (OracleThresholds) is given. Runners built for another
@@ -163,7 +178,7 @@ def worker_runner(
     return cache[key]
 
 
-def record_episode(scenario, model, variant: str, obj: str, episode: int, path: Path, meshcat) -> dict:
+def record_episode(scenario, model: Any, variant: str, obj: str, episode: int, path: Path, meshcat: Meshcat) -> dict:
     """Runs one supervised episode with the online classifier, recorded in `meshcat`, and saves
     the recording as a self-contained HTML file (written atomically); returns the episode."""
     config = dataclasses.replace(scenario.station, variant=variant, object=obj)

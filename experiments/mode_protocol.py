@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +24,10 @@ from contactkit.estimators.mode_features import BASELINE_NAMES, FEATURE_NAMES
 from contactkit.experiments.mode_episode import episode_key, worker_runner
 from contactkit.experiments.sweep import Chunk, ChunkStore, SweepSettings, Task, run_sweep
 from contactkit.systems.mode_labeller import MODES
+
+if TYPE_CHECKING:
+    from typing import Any
+
 
 EPISODES_SCHEMA = "contactkit.t42_episode_chunk"
 EPISODES_VERSION = 2  # 2: with the ablation, the ground truth's arrays beside the samples
@@ -236,7 +241,7 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
     return Collection(store, selection, stats, oracle_selection, oracle_stats)
 
 
-def supervised_job(scenario, model, model_tag: str, variant: str, obj: str, episode: int) -> Chunk:
+def supervised_job(scenario, model: Any, model_tag: str, variant: str, obj: str, episode: int) -> Chunk:
     """One test episode without and with the supervisor (same seed): did each drop?"""
     key = episode_key(variant, obj, episode)
     plain = worker_runner(scenario, variant, obj, model=model, model_tag=model_tag)
@@ -245,7 +250,9 @@ def supervised_job(scenario, model, model_tag: str, variant: str, obj: str, epis
     return Chunk({"drops": np.asarray(drops, dtype=np.int64)})
 
 
-def supervisor_trial(scenario, model, model_tag: str, episodes: int, folder: Path, settings: SweepSettings) -> dict:
+def supervisor_trial(
+    scenario, model: Any, model_tag: str, episodes: int, folder: Path, settings: SweepSettings
+) -> dict:
     """Replays the same test episodes (same seeds) with and without the supervisor; counts drops."""
     store = ChunkStore(
         folder,
