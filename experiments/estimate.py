@@ -26,6 +26,16 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import os
+
+    from numpy.typing import ArrayLike
+
+    from contactkit.estimators.chain import CompliantChain
+    from contactkit.estimators.contact_estimator_system import ContactEstimatorSystem
+    from contactkit.estimators.empirical import EmpiricalContactEstimator
 
 ESTIMATORS = ("closed-form", "spc", "model-based", "empirical")
 NEEDS_POSE = ("spc", "model-based")  # the estimators that read the hand pose
@@ -77,7 +87,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def load_chain(model: str, joints: list[str], stiffness=None, rest=None):
+def load_chain(
+    model: str, joints: list[str], stiffness: ArrayLike | None = None, rest: ArrayLike | None = None
+) -> CompliantChain:
     """The `CompliantChain` of `joints` in `model`; bad input raises EstimateInputError naming the
     option."""
     from contactkit.common.validation import as_positive_vector, as_vector
@@ -92,7 +104,9 @@ def load_chain(model: str, joints: list[str], stiffness=None, rest=None):
         raise EstimateInputError(f"--model: {model}: {str(err).splitlines()[0]}") from None
 
 
-def empirical_estimator(chain, training, rate: float):
+def empirical_estimator(
+    chain: CompliantChain, training: str | os.PathLike | None, rate: float
+) -> EmpiricalContactEstimator:
     """The empirical estimator (cosine metric) trained on the `train` collisions of a finger
     collision dataset (a reproduction's `collisions.npz`, or `--label`'s); each location's point is
     the mean final true contact of its training collisions, in its link's coordinates."""
@@ -124,12 +138,14 @@ def empirical_estimator(chain, training, rate: float):
         if not touched:
             raise EstimateInputError(f"--training: location {label} has no training collision with a true contact")
         link = Counter(r.true_link for r in touched).most_common(1)[0][0]
-        coords = [chain.link_coordinates(r.q_final, link, r.true_point_B) for r in touched if r.true_link == link]
+        coords = [chain.link_coordinates(r.q_final, link, r.true_point_B) for r in touched if r.true_link == link]  # pyright: ignore[reportArgumentType]
         points[label] = (link, *np.mean(coords, axis=0))
     return EmpiricalContactEstimator.from_chain(chain, classifier, rate, points)
 
 
-def make_estimator(name: str, chain, rate: float, friction: bool = False, training=None):
+def make_estimator(
+    name: str, chain: CompliantChain, rate: float, friction: bool = False, training: str | os.PathLike | None = None
+) -> ContactEstimatorSystem:
     """The estimator system `name` for `chain`, reporting in the chain base frame B with the hand
     pose input the pose of B (X_HB identity), at `rate` (Hz)."""
     from pydrake.math import RigidTransform
@@ -151,7 +167,7 @@ def make_estimator(name: str, chain, rate: float, friction: bool = False, traini
     return empirical_estimator(chain, training, rate)
 
 
-def estimates_table(t, rows) -> dict:
+def estimates_table(t: ArrayLike, rows: ArrayLike) -> dict:
     """The OUT.csv columns from log times and `ContactEstimate.to_vector()` rows (N, 9)."""
     import numpy as np
 
@@ -163,7 +179,7 @@ def estimates_table(t, rows) -> dict:
     return {"t": np.asarray(t, dtype=float), **{name: columns[name] for name in OUT_COLUMNS[1:]}}
 
 
-def label(args) -> Path:
+def label(args: argparse.Namespace) -> Path:
     """Writes the training set of `args.label` to `args.out`; raises LabelError or
     EstimateInputError on bad input."""
     from contactkit.experiments.labelled_logs import write_training_dataset
@@ -182,7 +198,7 @@ def label(args) -> Path:
     return write_training_dataset(args.label, args.joints, args.pose_columns, chain.rest_posture, args.out)
 
 
-def run(args) -> Path:
+def run(args: argparse.Namespace) -> Path:
     """Runs the estimate (or, with --label, `label`); raises JointLogError, LabelError,
     EstimateInputError or ValueError on bad input."""
     from contactkit.common.joint_log import read_joint_log, write_csv_atomic
@@ -211,7 +227,7 @@ def run(args) -> Path:
     return write_csv_atomic(args.out, table)
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """`contactkit estimate`: 0 on success, 2 with one line on stderr for bad input."""
     from contactkit.common.joint_log import JointLogError
 

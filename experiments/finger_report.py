@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from contactkit.common.files import save_figure_atomic, write_text_atomic
@@ -9,6 +11,16 @@ from contactkit.experiments.finger_evaluation import format_histogram, location_
 from contactkit.experiments.finger_locations import covered_band
 from contactkit.experiments.paper000_tables import PAPER_HISTOGRAMS, TABLE_6, rates_from_histogram
 from contactkit.models import shadow_finger
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+    from pydrake.geometry import Meshcat
+
+    from contactkit.experiments.finger_locations import ContactLocation
+    from contactkit.experiments.finger_protocol import CollisionRecord
+    from contactkit.experiments.force_gauge import ForceGaugeResult
 
 _COLUMNS = ("exact_rate", "average_precision", "link_rate", "left_right_rate", "indeterminate_rate")
 
@@ -74,7 +86,7 @@ def over_seeds_markdown(over: dict, seeds: list[int]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def stiffness_markdown(gauge) -> str:
+def stiffness_markdown(gauge: ForceGaugeResult) -> str:
     lines = ["| Joint | Paper (Table 2) | Plant's true k (drawn) | Identified (ours) |", "|---|---|---|---|"]
     for i, name in enumerate(shadow_finger.JOINT_NAMES):
         lines.append(
@@ -84,7 +96,7 @@ def stiffness_markdown(gauge) -> str:
     return "\n".join(lines)
 
 
-def locations_markdown(locations) -> str:
+def locations_markdown(locations: Sequence[ContactLocation]) -> str:
     lines = [
         "| Location | Link | Distance from joint (cm) | σ from the tip (cm) | Pole offset y in B (cm) |",
         "|---|---|---|---|---|",
@@ -168,7 +180,9 @@ def _plot_confusion(path, key, value):
     plt.close(fig)
 
 
-def draw_closed_form_estimates(meshcat, record, stiffness, plane_height: float) -> None:
+def draw_closed_form_estimates(
+    meshcat: Meshcat, record: CollisionRecord, stiffness: ArrayLike, plane_height: float
+) -> None:
     """Draws into `meshcat`'s active recording, at every sample of the collision `record`, the
     reproduction's closed form (`closed_form_estimate`: the three fits, no link given, from the
     measured rest posture with `stiffness`, N·m/rad) beside the true contact point
@@ -180,7 +194,7 @@ def draw_closed_form_estimates(meshcat, record, stiffness, plane_height: float) 
     from contactkit.systems.meshcat_views import ContactDrawing
 
     drawing = ContactDrawing(meshcat)
-    for t, q, (x, y, theta), truth_W in zip(record.t, record.q, record.hand_pose, record.true_point_W_trajectory):
+    for t, q, (x, y, theta), truth_W in zip(record.t, record.q, record.hand_pose, record.true_point_W_trajectory):  # pyright: ignore[reportArgumentType]
         X_WB = RigidTransform(RotationMatrix.MakeZRotation(theta), [x, y, plane_height])  # pyright: ignore[reportArgumentType, reportCallIssue]
         drawing.draw(t, X_WB, closed_form_estimate(q, record.q_rest, stiffness, None), truth_W)
 
@@ -204,7 +218,7 @@ def record_collision_html(path, scenario, location, stiffness):
     return record
 
 
-def differences(results: dict, slid: float, gauge) -> str:
+def differences(results: dict, slid: float, gauge: ForceGaugeResult) -> str:
     """The paragraph comparing our figures with the paper's, with this run's numbers."""
     m = {key: value["metrics"] for key, value in results.items()}
 

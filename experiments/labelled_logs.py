@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -41,6 +42,12 @@ from contactkit.common.joint_log import JointLogError, read_joint_log
 from contactkit.common.planar import from_frame
 from contactkit.experiments.finger_dataset import save_collisions
 from contactkit.experiments.finger_protocol import CollisionRecord, CollisionTrial
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
 
 SPLITS = ("train", "test", "demo")
 CONTACT_COLUMNS = ("true_link", "true_x", "true_y")  # what a contact location's log must carry
@@ -61,7 +68,7 @@ def _integer(text: str, where: str, low: int) -> int:
     return value
 
 
-def read_label_index(path, joints) -> list[dict]:
+def read_label_index(path: str | os.PathLike, joints: Sequence[str]) -> list[dict]:
     """The rows of an index (see the module doc) as dicts: file (Path), location, split, trial,
     rest (None or (n,) rad)."""
     path = Path(path)
@@ -129,7 +136,9 @@ def read_label_index(path, joints) -> list[dict]:
     return rows
 
 
-def labelled_record(row: dict, joints, pose_columns, rest) -> CollisionRecord:
+def labelled_record(
+    row: dict, joints: Sequence[str], pose_columns: Sequence[str] | None, rest: ArrayLike | None
+) -> CollisionRecord:
     """The collision record of one index row (its log read and checked); `rest` (rad) is the
     rest posture where the row has none."""
     try:
@@ -178,7 +187,13 @@ def labelled_record(row: dict, joints, pose_columns, rest) -> CollisionRecord:
     )
 
 
-def write_training_dataset(index, joints, pose_columns, rest, out) -> Path:
+def write_training_dataset(
+    index: str | os.PathLike,
+    joints: Sequence[str],
+    pose_columns: Sequence[str] | None,
+    rest: ArrayLike | None,
+    out: str | os.PathLike,
+) -> Path:
     """Reads the index and its logs and writes the dataset to `out` (.npz, atomically, seed 0:
     nothing was drawn); returns `out`. `rest` (rad) is the rest posture of rows without one."""
     rows = read_label_index(index, joints)
