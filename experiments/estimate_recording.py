@@ -9,6 +9,8 @@ origin); every frame sets the joints from the log and draws the estimate with `C
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.framework import DiagramBuilder
@@ -18,6 +20,12 @@ from contactkit.common.joint_log import JointLog
 from contactkit.estimators.chain import make_chain_plant
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.systems.meshcat_views import ContactDrawing, frame_camera
+
+if TYPE_CHECKING:
+    import os
+    from pathlib import Path
+
+    from contactkit.estimators.chain import CompliantChain
 
 FRAMES_PER_SECOND = 30.0
 
@@ -36,7 +44,9 @@ def _estimate(table: dict, k: int) -> ContactEstimate:
     )
 
 
-def write_estimate_recording(path, model: str, chain, log: JointLog, table: dict):
+def write_estimate_recording(
+    path: str | os.PathLike, model: str, chain: CompliantChain, log: JointLog, table: dict
+) -> Path:
     """Writes the recording of `log` with the estimates `table` (the OUT.csv columns) to `path`;
     `chain` is the `CompliantChain` of `model` the estimates refer to."""
     plant, scene_graph = make_chain_plant(model, log.joint_names[0])

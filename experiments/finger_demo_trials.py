@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -39,6 +40,18 @@ from contactkit.systems.obstacle_avoidance import AvoidanceConfig, MakeObstacleA
 from contactkit.systems.probing_supervisor import SetProbingDemoInitialState
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain
 
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from pathlib import Path
+
+    from numpy.typing import ArrayLike
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.framework import Context
+
+    from contactkit.estimators.empirical import NearestMeanContactClassifier
+    from contactkit.experiments.finger_locations import ContactBins, ContactLocation
+    from contactkit.experiments.sweep import SweepSettings
+
 # Lateral offsets (m, B) of the cup's axis from the hand's axis: within ±2 cm, where the first
 # lane's contact is on the finger (the mug is 8.6 cm across) and the ±2 cm lanes still meet it.
 CUP_LATERAL_RANGE = (-0.02, 0.02)
@@ -48,7 +61,9 @@ START_GAP_RANGE = (0.005, 0.02)
 T_MAX = {"obstacle_avoidance": 30.0, "cup_localisation": 60.0}
 
 
-def side_split(geometry: CompliantChain, locations, bins, iterations: int = 50) -> float:
+def side_split(
+    geometry: CompliantChain, locations: Sequence[ContactLocation], bins: ContactBins, iterations: int = 50
+) -> float:
     """The lateral offset (m, B) where a pole's nominal first contact passes from the last right bin
     to the first left one (bisection between the two locations that straddle it)."""
     q = shadow_finger.EXPLORATORY_POSTURE
@@ -69,7 +84,9 @@ def side_split(geometry: CompliantChain, locations, bins, iterations: int = 50) 
     return 0.5 * (lo + hi)
 
 
-def finger_knowledge(stiffness, classifier=None, geometry: CompliantChain | None = None) -> FingerKnowledge:
+def finger_knowledge(
+    stiffness: ArrayLike, classifier: NearestMeanContactClassifier | None = None, geometry: CompliantChain | None = None
+) -> FingerKnowledge:
     """What the demos' loops know: the identified stiffness, the locations and bins of the
     reproduction (designed from the model), the side split, and the fitted classifier."""
     geometry = geometry or shadow_finger_chain()
@@ -88,11 +105,11 @@ def finger_knowledge(stiffness, classifier=None, geometry: CompliantChain | None
 def train_empirical_classifier(
     station_scenario: FingerStationScenario,
     seed: int,
-    folder,
+    folder: Path,
     per_location: int = 20,
     no_contact: int = 20,
-    settings=None,
-):
+    settings: SweepSettings | None = None,
+) -> NearestMeanContactClassifier:
     """The cosine nearest-mean classifier, trained on collisions run with the existing protocol
     (Section VII-A: 20 per location, plus no-contact passes) as a sweep whose chunks are saved in
     `folder` (reusing those there; `settings`: experiments.sweep.SweepSettings)."""
@@ -222,7 +239,7 @@ class DemoTrialRunner:
         )
         simulator.Initialize()
 
-    def outcome(self, context) -> dict:
+    def outcome(self, context: Context) -> dict:
         """The trial's outcome (experiments.finger_demo_evaluation) at the end of a run in `context`."""
         supervisor = self.demo.supervisor  # pyright: ignore[reportAttributeAccessIssue]
         supervisor_context = supervisor.GetMyContextFromRoot(context)
@@ -240,7 +257,7 @@ class DemoTrialRunner:
             supervisor.cup.cup_radius,
         )
 
-    def run(self, placement: Placement, meshcat=None) -> dict:
+    def run(self, placement: Placement, meshcat: Meshcat | None = None) -> dict:
         """Runs one trial in the runner's simulator; returns its outcome with its index, lateral
         offset (mm), simulated and wall time (s). With `meshcat` (the one the runner was built
         with) the trial is recorded there."""
