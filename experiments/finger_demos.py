@@ -24,7 +24,7 @@ import dataclasses
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -46,6 +46,16 @@ from contactkit.systems.collision_protocol import CollisionProtocol
 from contactkit.systems.contact_adapter import ESTIMATOR_KINDS
 from contactkit.systems.finger_station import FingerStationScenario
 
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
+
+    from contactkit.estimators.empirical import NearestMeanContactClassifier
+    from contactkit.experiments.finger_demo_trials import Placement
+    from contactkit.systems.contact_adapter import FingerKnowledge
+
 FOLDER = "finger_demos"
 DEMO_CHUNK = "contactkit.finger_demo_chunk"
 DEMO_VERSION = 1
@@ -54,7 +64,14 @@ DEMO_FIELDS = {"index": FieldSpec("int", (None,), low=0)}
 CHUNK_VERSIONS = {"collisions": COLLISIONS_VERSION, "demos": DEMO_VERSION}
 
 
-def demo_job(demo: str, station_scenario, kind: str, knowledge, side_only: bool, placements) -> Chunk:
+def demo_job(
+    demo: str,
+    station_scenario: FingerStationScenario,
+    kind: str,
+    knowledge: FingerKnowledge,
+    side_only: bool,
+    placements: Sequence[Placement],
+) -> Chunk:
     """Runs `placements` of `demo` one after another in one demo Diagram (a trial's outcome
     depends on its placement alone); the chunk holds their indices and, in its info, their outcomes."""
     runner = DemoTrialRunner(demo, station_scenario, kind, knowledge, side_only)
@@ -62,7 +79,14 @@ def demo_job(demo: str, station_scenario, kind: str, knowledge, side_only: bool,
     return Chunk({"index": np.array([p.index for p in placements], dtype=np.int64)}, {"outcomes": outcomes})
 
 
-def demo_tasks(placements: dict, station_scenario, knowledge, estimators, side_only, chunk: int) -> list[Task]:
+def demo_tasks(
+    placements: dict,
+    station_scenario: FingerStationScenario,
+    knowledge: FingerKnowledge,
+    estimators: Sequence[str],
+    side_only: Sequence[str],
+    chunk: int,
+) -> list[Task]:
     """The demo jobs: per estimator (and its side-only variant), `chunk` placements each, keyed by
     demo, estimator and first placement; the slow cup jobs first, so that the last jobs are short
     and the workers finish together."""
@@ -81,17 +105,17 @@ def demo_tasks(placements: dict, station_scenario, knowledge, estimators, side_o
 
 def run_finger_demos(
     station_scenario: FingerStationScenario,
-    stiffness,
-    classifier,
-    out_dir,
+    stiffness: ArrayLike,
+    classifier: NearestMeanContactClassifier | None,
+    out_dir: str | os.PathLike,
     record: bool,
     seed: int,
     *,
     scenario: dict,
     avoidance_trials: int = 50,
     cup_trials: int = 20,
-    estimators=ESTIMATOR_KINDS,
-    side_only=("model_based", "empirical_cosine"),
+    estimators: Sequence[str] = ESTIMATOR_KINDS,
+    side_only: Sequence[str] = ("model_based", "empirical_cosine"),
     chunk: int = 5,
     settings: SweepSettings | None = None,
 ) -> dict:
@@ -201,7 +225,13 @@ class FingerDemosScenario:
     jobs: int = 2
 
 
-def run(scenario: FingerDemosScenario, out_dir, *, record: bool = False, settings: SweepSettings | None = None) -> Path:
+def run(
+    scenario: FingerDemosScenario,
+    out_dir: str | os.PathLike,
+    *,
+    record: bool = False,
+    settings: SweepSettings | None = None,
+) -> Path:
     """Identifies the plant's stiffness with the simulated force gauge, trains the classifier on 20
     collisions per location, runs both demos (reusing the chunks in OUT_DIR/finger_demos/chunks),
     and writes OUT_DIR/finger_demos/{demos.json, demos.md} (and with `record` the recordings).
@@ -232,7 +262,7 @@ def run(scenario: FingerDemosScenario, out_dir, *, record: bool = False, setting
     return out
 
 
-def main(argv=None) -> Path:
+def main(argv: Sequence[str] | None = None) -> Path:
     """The command line of `run`: a scenario from defaults, an optional YAML file and `--set`
     overrides, then the output folder and the recordings."""
     import argparse
