@@ -16,6 +16,8 @@ trial is read from it and from the final context:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
@@ -30,6 +32,12 @@ from contactkit.systems.finger_station import X_HB
 from contactkit.systems.obstacle_avoidance import Stage as AvoidanceStage
 from contactkit.systems.plant_signals import ContactTruth
 from contactkit.systems.probing_supervisor import Phase
+
+if TYPE_CHECKING:
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+    from pydrake.systems.framework import Context
 
 # The recorder's state: 1 once the hand touched something during the side-step or the pass; the
 # true side (+1 right, -1 left, 0 not on a bin) at the first READ, NaN before; the peak force (N).
@@ -70,9 +78,9 @@ class DemoGroundTruthRecorder(LeafSystem):
         self._record = self.DeclareDiscreteState(np.array([0.0, np.nan, 0.0]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
 
-    def record(self, context) -> np.ndarray:
+    def record(self, context: Context) -> np.ndarray:
         """The record up to and including the state in `context` ([touched, true side, peak force])."""
-        return self._observe(context, context.get_discrete_state(self._record).get_value().copy())
+        return self._observe(context, context.get_discrete_state(self._record).get_value().copy())  # pyright: ignore[reportArgumentType]
 
     def _update(self, context, discrete_state):
         record = context.get_discrete_state(self._record).get_value()
@@ -110,7 +118,7 @@ class DemoGroundTruthRecorder(LeafSystem):
         return 0.0 if b is None else (1.0 if self._knowledge.bins.side(b) == "right" else -1.0)
 
 
-def avoidance_outcome(s, record) -> dict:
+def avoidance_outcome(s: Any, record: np.ndarray) -> dict:
     """One avoidance trial's outcome from the supervisor's final state `s` and the `record`."""
     done = int(s.phase) == Phase.DONE
     touched = bool(record[TOUCHED])
@@ -127,7 +135,15 @@ def avoidance_outcome(s, record) -> dict:
     }
 
 
-def cup_outcome(s, record, rim, points, truth: ContactTruth, centre, cup_radius: float) -> dict:
+def cup_outcome(
+    s: Any,
+    record: np.ndarray,
+    rim: np.ndarray,
+    points: np.ndarray,
+    truth: ContactTruth,
+    centre: ArrayLike,
+    cup_radius: float,
+) -> dict:
     """One cup trial's outcome from the supervisor's final state `s`, the `record`, the fitted `rim`
     (x, y, rms; m), the probes' `points` ((k, 3): x, y, offset; m), the final ground truth, the
     cup's true `centre` (m, world) and its radius (m)."""

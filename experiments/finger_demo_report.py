@@ -3,9 +3,16 @@ and the Meshcat recordings of single trials."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from contactkit.common.files import write_text_atomic
 from contactkit.experiments.finger_demo_trials import DemoTrialRunner, Placement
 from contactkit.systems.contact_adapter import FingerKnowledge
+
+if TYPE_CHECKING:
+    import os
+
+    from contactkit.systems.finger_station import FingerStationScenario
 
 
 def _fmt(x, digits=1):
@@ -59,7 +66,12 @@ def demos_markdown(results: dict) -> str:
 
 
 def record_demo_html(
-    path, demo: str, station_scenario, estimator_kind: str, knowledge: FingerKnowledge, placement: Placement
+    path: str | os.PathLike,
+    demo: str,
+    station_scenario: FingerStationScenario,
+    estimator_kind: str,
+    knowledge: FingerKnowledge,
+    placement: Placement,
 ) -> dict:
     """Runs one trial with Meshcat recording, writes the self-contained HTML to `path` atomically,
     returns the trial's outcome."""
