@@ -2,7 +2,12 @@
 the rest posture and its re-arm, and the `contact_estimate` output kept in discrete state.
 
 Updates start one period after time 0, so that an estimator never reads a sampled input before
-its source's first sample (an encoder that samples at t = 0 or at initialization). The hand pose,
+its source's first sample (an encoder that samples at t = 0 or at initialization). The periodic
+events themselves are declared from offset 0 and the update at t = 0 does nothing: Drake places a
+periodic event at offset + k·period, and with offset = period those times differ by an ulp from
+the k·period of every other system at the same rate at about a quarter of the ticks (at 250 Hz), so
+the estimator would update just before or just after the encoder it reads, its latency changing
+from tick to tick. The hand pose,
 where declared, may be left unconnected: the chain's base is then fixed, at the world's origin.
 
 The estimate lives in discrete state as `ContactEstimate.to_vector()` and the abstract output is
@@ -103,7 +108,7 @@ class ContactEstimatorSystem(LeafSystem):
         super().__init__()
         self._n = num_joints
         self._period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
-        self._first_update = self._period  # the offset of the subclass's periodic update (s)
+        self._first_update = self._period  # the time of the first update (s); see the module doc
         self._q_port = self.DeclareVectorInputPort("joint_positions_measured", num_joints)
         self._pose_port = (
             self.DeclareAbstractInputPort("hand_pose_measured", AbstractValue.Make(RigidTransform()))
@@ -111,7 +116,7 @@ class ContactEstimatorSystem(LeafSystem):
             else None
         )
         self._rest = self.DeclareDiscreteState(as_vector(q_rest, "q_rest", num_joints))  # pyright: ignore[reportArgumentType, reportCallIssue]
-        self._rearm = Rearm(self, num_joints, self._rest, self._period, self._first_update)
+        self._rearm = Rearm(self, num_joints, self._rest, self._period, 0.0)
         self._estimate = self.DeclareDiscreteState(ContactEstimate.indeterminate().to_vector())  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._out = self.DeclareAbstractOutputPort(
             "contact_estimate",
@@ -122,6 +127,22 @@ class ContactEstimatorSystem(LeafSystem):
         # The same estimate as its vector, straight from the state (no Python per evaluation):
         # for loggers and publishers.
         self._vector_out = self.DeclareStateOutputPort("contact_estimate_vector", self._estimate)
+
+    def first_update_time(self) -> float:
+        """When the estimator first updates (s): one period after 0; it updates every period from there."""
+        return self._first_update
+
+    def _declare_update(self, update) -> None:
+        """Declares the subclass's periodic `update(context, discrete_state)`: at k·period, as every
+        other system at this rate, doing nothing before `first_update_time`."""
+        before = self._first_update - 0.5 * self._period
+
+        def update_from_first(context, discrete_state):
+            if context.get_time() < before:
+                return EventStatus.DidNothing()
+            return update(context, discrete_state)
+
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, update_from_first)
 
     def joint_positions_measured_input(self) -> InputPort:
         return self._q_port

@@ -343,7 +343,7 @@ class EmpiricalContactEstimator(ContactEstimatorSystem):
         self._concentration = float(classifier.concentration_)
         self._chain, self._points = self._check_locations(chain, location_points, n)
         self._scores = self.DeclareDiscreteState(self._scores_of(np.zeros(n)))  # pyright: ignore[reportArgumentType, reportCallIssue]
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
+        self._declare_update(self._update)
         scores_ticket = {self.discrete_state_ticket(self._scores)}
         self._location_port = self.DeclareAbstractOutputPort(
             "contact_location",

@@ -595,7 +595,7 @@ class ModelBasedEstimator(ContactEstimatorSystem):
         self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._costs = self.DeclareDiscreteState(np.zeros(self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))  # pyright: ignore[reportArgumentType, reportCallIssue]
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
+        self._declare_update(self._update)
 
     @classmethod
     def from_chain(

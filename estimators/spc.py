@@ -364,7 +364,7 @@ class SpcEstimator(ContactEstimatorSystem):
         self._threshold = as_scalar(onset_threshold, "onset_threshold", low=0.0)
         # [phase (0 waiting, 1 onset seen, 2 done), next increment travel, onset q (n), onset pose (3)]
         self._track = self.DeclareDiscreteState(np.zeros(2 + n + 3))  # pyright: ignore[reportArgumentType, reportCallIssue]
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
+        self._declare_update(self._update)
 
     @classmethod
     def from_chain(

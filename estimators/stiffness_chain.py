@@ -266,7 +266,7 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
         self._signs = np.ones(n) if joint_signs is None else as_vector(joint_signs, "joint_signs", n)
         self._offsets = np.zeros(n) if joint_offsets is None else as_vector(joint_offsets, "joint_offsets", n)
         self._planar = bool(np.any(self._signs != 1.0) or np.any(self._offsets != 0.0))  # φ ≠ q
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, self._first_update, self._update)
+        self._declare_update(self._update)
 
     @classmethod
     def from_chain(

@@ -133,8 +133,13 @@ def first_update_tick(estimator, period: float) -> int:
     """m: the estimator's first update is at m·T (it updates every T = `period` from there); raises
     naming the estimator when it does not update so (then it was built at another rate)."""
     data = estimator.GetUniquePeriodicDiscreteUpdateAttribute()
-    first = -1 if data is None else round(data.offset_sec() / period)
-    if data is None or data.period_sec() != period or first < 0 or abs(data.offset_sec() - first * period) > 1e-12:
+    # A ContactEstimatorSystem ticks from 0 but first updates at first_update_time().
+    if hasattr(estimator, "first_update_time"):
+        offset = estimator.first_update_time()
+    else:
+        offset = 0.0 if data is None else data.offset_sec()
+    first = -1 if data is None else round(offset / period)
+    if data is None or data.period_sec() != period or first < 0 or abs(offset - first * period) > 1e-12:
         timing = (
             "no single periodic update"
             if data is None

@@ -36,20 +36,22 @@ def estimator_systems(X_HB_pose):
 
 
 class SampleRecorder(LeafSystem):
-    """Keeps what an estimator reads at each of its updates: a discrete update with the estimators'
-    period and offset sees the inputs exactly as theirs do. (The offset matters: an estimator's
-    update at T + k·T is, for about 3% of k, one ulp away from the encoder's sample at (k + 1)·T, and
-    then reads the sample just taken.)"""
+    """Keeps what an estimator reads at each of its updates: a discrete update on the estimators'
+    k·T grid from their first update time sees the inputs exactly as theirs do (an update declared
+    at offset T instead would be, at some k, one ulp away from the encoder's sample at (k + 1)·T)."""
 
-    def __init__(self, rate, offset):
+    def __init__(self, rate, first):
         super().__init__()
+        self._before = first - 0.5 / rate
         self.q = self.DeclareVectorInputPort("joint_positions_measured", 4)
         self.pose = self.DeclareAbstractInputPort("hand_pose_measured", AbstractValue.Make(RigidTransform()))
         self.DeclareDiscreteState(1)
-        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / rate, offset, self._record)
+        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / rate, 0.0, self._record)
         self.rows = []
 
     def _record(self, context, discrete_state):
+        if context.get_time() < self._before:
+            return
         self.rows.append((context.get_time(), self.q.Eval(context).copy(), planar_pose(self.pose.Eval(context), X_HB)))
 
 
@@ -59,8 +61,8 @@ def record_push():
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", MakeFingerStation(FingerStationScenario()))
     estimators = estimator_systems(X_HB)
-    offset = estimators["closed_form"].GetUniquePeriodicDiscreteUpdateAttribute().offset_sec()
-    recorder = builder.AddNamedSystem("recorder", SampleRecorder(RATE, offset))
+    first = estimators["closed_form"].first_update_time()
+    recorder = builder.AddNamedSystem("recorder", SampleRecorder(RATE, first))
     for name, estimator in estimators.items():
         builder.AddNamedSystem(name, estimator)
     for system in (*estimators.values(), recorder):

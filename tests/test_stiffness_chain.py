@@ -8,6 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
 from contactkit.common.planar import capsule
 from contactkit.estimators.chain import CompliantChain
@@ -253,3 +255,26 @@ def test_too_few_links_are_refused_clearly():
         solve_contact([0.1, 0.2], [0.0, 0.0], [0.05, 0.04], [1.0, 1.0], friction=True)
     with pytest.raises(ValueError, match="at least 3 links; got 2"):
         StiffnessChainEstimator([0.0, 0.0], [0.05, 0.04], [1.0, 1.0], rate=100.0, friction=True)
+
+
+def test_estimator_updates_at_the_ticks_of_the_systems_it_reads():
+    """The estimator first updates one period after 0, but on the same k·T grid as a sampler at its
+    rate: Drake places periodic events at offset + k·T, and an offset of T put about a quarter of
+    the estimator's updates an ulp away from the sampler's (measured at 250 Hz), so that it updated
+    just after the sample it reads at some ticks and just before at others."""
+    rate = 250.0
+    builder = DiagramBuilder()
+    q = builder.AddSystem(ConstantVectorSource(Q0 + 0.05))
+    sampler = builder.AddSystem(ZeroOrderHold(1.0 / rate, len(Q0)))
+    estimator = builder.AddSystem(StiffnessChainEstimator(Q0, L, K, rate=rate))
+    builder.Connect(q.get_output_port(), sampler.get_input_port())
+    builder.Connect(sampler.get_output_port(), estimator.joint_positions_measured_input())
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    times = []
+    simulator.set_monitor(lambda context: times.append(context.get_time()))
+    simulator.AdvanceTo(2.0)
+    ticks = {k / rate for k in range(501)} | {k * (1.0 / rate) for k in range(501)}
+    assert [t for t in times if t not in ticks] == []
+    assert len(times) == 501  # t = 0 and one step per tick
+    assert estimator.first_update_time() == 1.0 / rate
