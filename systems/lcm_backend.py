@@ -17,9 +17,10 @@ them into the vector ports the simulated stations export, and turn commands back
   as `lcmt_drake_signal`s (`VectorToSignal`), non-finite values sent as 0 (`determinate` says
   whether an estimate's numbers mean anything): nothing NaN ever leaves.
 
-Every periodic event here starts one period after time 0, as the estimator systems' updates do,
-so that their instants coincide bit for bit (T + k·T and (k + 1)·T differ by an ulp for about 3%
-of k, which would let a publisher see an estimate one tick early now and then).
+Every periodic event here is declared from offset 0, on the k·T grid of the estimator systems and
+the encoders, so that their instants coincide bit for bit (T + k·T and (k + 1)·T differ by an ulp
+at some k, which would let a publisher see an estimate one tick early now and then); the receivers
+and the command gate do nothing at t = 0, as the estimators, and start one period after it.
 
 A receiver's output before its first message is the `initial` value it was given (the rest
 posture, the seed configuration), never zeros a controller would act on, and `fresh` is 0 then.
@@ -133,9 +134,10 @@ class _FreshnessReceiver(LeafSystem):
         # [value (size), previous value (size), stamp, previous stamp, arrival time, received]
         x0 = np.concatenate([initial, initial, [-1.0, -1.0, -np.inf, 0.0]])
         self._x = self.DeclareDiscreteState(x0)  # pyright: ignore[reportArgumentType, reportCallIssue]
-        # From one period on, as every event here (see the module doc).
+        # On the k·T grid from one period on, as every event here (see the module doc).
         period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, period, self._update)
+        self._before = 0.5 * period
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self._fresh = self.DeclareVectorOutputPort(
             "fresh",
             1,
@@ -160,6 +162,8 @@ class _FreshnessReceiver(LeafSystem):
         return values
 
     def _update(self, context, discrete_state):
+        if context.get_time() < self._before:
+            return
         x = self._state(context)
         parsed = self._values(self._message.Eval(context))
         if parsed is None:
@@ -349,8 +353,9 @@ class SafeCommandPublisher(LeafSystem):
         period = 1.0 / as_scalar(rate, "rate", low=0.0, low_inclusive=False)
         # [enabled at the last check (1/0)], kept to say once when commands stop and resume.
         self._enabled = self.DeclareDiscreteState(np.zeros(1))  # pyright: ignore[reportArgumentType, reportCallIssue]
-        self.DeclarePeriodicDiscreteUpdateEvent(period, period, self._update)
-        self.DeclarePeriodicPublishEvent(period, period, self._publish)
+        self._before = 0.5 * period
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
         self._out = self.DeclareVectorOutputPort(
             "commands_enabled",
             1,
@@ -385,6 +390,8 @@ class SafeCommandPublisher(LeafSystem):
         return None
 
     def _update(self, context, discrete_state):
+        if context.get_time() < self._before:
+            return
         reason = self._blocked(context)
         was = context.get_discrete_state(self._enabled).get_value()[0] > 0.5
         if was and reason is not None:
@@ -394,7 +401,7 @@ class SafeCommandPublisher(LeafSystem):
         discrete_state.get_mutable_vector(self._enabled).SetFromVector([0.0 if reason else 1.0])
 
     def _publish(self, context):
-        if self._blocked(context) is not None:
+        if context.get_time() < self._before or self._blocked(context) is not None:
             return
         command = np.clip(self._command.Eval(context), self._lower, self._upper)  # pyright: ignore[reportArgumentType, reportCallIssue]
         utime = int(round(context.get_time() * 1e6))
@@ -483,7 +490,7 @@ def add_signal_publisher(builder, lcm, channel: str, output_port, names, rate: f
     builder.Connect(output_port, to_signal.values_input())
     publisher = builder.AddNamedSystem(
         name,
-        LcmPublisherSystem.Make(channel, lcmt_drake_signal, lcm, publish_period=1.0 / rate, publish_offset=1.0 / rate),
+        LcmPublisherSystem.Make(channel, lcmt_drake_signal, lcm, publish_period=1.0 / rate, publish_offset=0.0),
     )
     builder.Connect(to_signal.signal_output(), publisher.get_input_port())
     return publisher

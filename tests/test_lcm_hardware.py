@@ -107,9 +107,9 @@ def test_lcm_closed_form_on_hardware_matches_the_simulated_station(recorded_push
     simulator.AdvanceTo(0.0)
     for k, q_k in enumerate(q):
         bus.robot(k * PERIOD, q_k)
-        # Up to the instant of the k-th update, computed as Drake computes it (offset T + k·T; the
+        # Up to the instant of the k-th update, computed as Drake computes it ((k + 1)·T; the
         # robot publishes between the updates, never one ulp before or after one).
-        simulator.AdvanceTo(PERIOD + k * PERIOD)
+        simulator.AdvanceTo((k + 1) * PERIOD)
         bus.lcm.HandleSubscriptions(0)
     for _ in range(5):  # let the last samples through
         simulator.AdvanceTo(simulator.get_context().get_time() + PERIOD)
