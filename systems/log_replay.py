@@ -140,8 +140,9 @@ def first_update_tick(estimator: LeafSystem, period: float) -> int:
     naming the estimator when it does not update so (then it was built at another rate)."""
     data = estimator.GetUniquePeriodicDiscreteUpdateAttribute()
     # A ContactEstimatorSystem ticks from 0 but first updates at first_update_time().
-    if hasattr(estimator, "first_update_time"):
-        offset = estimator.first_update_time()
+    first_update_time = getattr(estimator, "first_update_time", None)
+    if first_update_time is not None:
+        offset = first_update_time()
     else:
         offset = 0.0 if data is None else data.offset_sec()
     first = -1 if data is None else round(offset / period)
