@@ -43,16 +43,14 @@ def _material_point(q, link, s):
     return origins[link] + s * u + shadow_finger.PHALANX_RADIUS * np.array([u[1], -u[0]])
 
 
-def test_spc_finds_the_point_the_finger_rolls_about():
+def _rolling_increment(s: float = 0.012):
     """A constructed increment: the hand advances 3 mm along B's x while the wrist and MFJ3 yield
-    so that the dorsal point of MF2 at s = 12 mm stays where it was in the world (contact without
-    slip, solved here by Newton's method), and MFJ2 bends too; SPC must return that point."""
+    so that the dorsal point of MF2 at `s` stays where it was in the world (contact without slip,
+    solved by Newton's method), and MFJ2 bends 2°. Returns (pose0, pose1, q1, contact_W)."""
     from scipy.optimize import fsolve
 
     pose0 = np.array([0.3, 0.1, 0.2])
-    s = 0.012
-    contact_B0 = _material_point(Q0, 2, s)
-    contact_W = pose0[:2] + rotation(pose0[2]) @ contact_B0
+    contact_W = pose0[:2] + rotation(pose0[2]) @ _material_point(Q0, 2, s)
     pose1 = pose0 + np.r_[0.003 * rotation(pose0[2]) @ [1.0, 0.0], 0.0]
 
     def miss(dq):
@@ -60,8 +58,14 @@ def test_spc_finds_the_point_the_finger_rolls_about():
         return pose1[:2] + rotation(pose1[2]) @ _material_point(q1, 2, s) - contact_W
 
     dq = fsolve(miss, [0.0, 0.05], xtol=1e-14)
-    q1 = Q0 + np.array([dq[0], dq[1], np.deg2rad(2.0), 0.0])
     assert np.linalg.norm(miss(dq)) < 1e-12
+    return pose0, pose1, Q0 + np.array([dq[0], dq[1], np.deg2rad(2.0), 0.0]), contact_W
+
+
+def test_spc_finds_the_point_the_finger_rolls_about():
+    """The constructed rolling increment on MF2 (`_rolling_increment`): SPC must return its point."""
+    s = 0.012
+    pose0, pose1, q1, contact_W = _rolling_increment(s)
     estimate = spc_increment(GEOMETRY, Q0, pose0, q1, pose1, Q0 - 0.01, K, link=2)
     assert estimate is not None and estimate.link == 2
     found_W = pose1[:2] + rotation(pose1[2]) @ estimate.point
@@ -111,19 +115,7 @@ def test_spc_estimator_system_latches_onset_then_estimates():
 def test_a_candidate_on_a_link_with_loaded_joints_beyond_it_is_dropped():
     """The constructed increment on MF2 again, now with MFJ1 (beyond MF2, so MF2's outline is the
     same) turned 3° from rest: a contact on MF2 cannot turn MFJ1, so its candidate goes."""
-    from scipy.optimize import fsolve
-
-    pose0 = np.array([0.3, 0.1, 0.2])
-    s = 0.012
-    contact_W = pose0[:2] + rotation(pose0[2]) @ _material_point(Q0, 2, s)
-    pose1 = pose0 + np.r_[0.003 * rotation(pose0[2]) @ [1.0, 0.0], 0.0]
-
-    def miss(dq):
-        q1 = Q0 + np.array([dq[0], dq[1], np.deg2rad(2.0), 0.0])
-        return pose1[:2] + rotation(pose1[2]) @ _material_point(q1, 2, s) - contact_W
-
-    dq = fsolve(miss, [0.0, 0.05], xtol=1e-14)
-    q1 = Q0 + np.array([dq[0], dq[1], np.deg2rad(2.0), 0.0])
+    pose0, pose1, q1, _ = _rolling_increment()
     assert spc_increment(GEOMETRY, Q0, pose0, q1, pose1, Q0 - 0.01, K, link=2) is not None
     q1[3] += np.deg2rad(3.0)
     assert spc_increment(GEOMETRY, Q0, pose0, q1, pose1, Q0 - 0.01, K, link=2) is None
