@@ -52,6 +52,11 @@ def pmp_motor_velocities(
     A = as_matrix(motor_map, "motor_map", 2, 2)
     s = as_scalar(speed, "speed", low=0.0)
     limit = as_scalar(max_speed, "max_speed", low=0.0, low_inclusive=False)
+    return _saturated_motor_velocities(v, A, s, limit)
+
+
+def _saturated_motor_velocities(v: np.ndarray, A: np.ndarray, s: float, limit: float) -> np.ndarray:
+    """`pmp_motor_velocities` on checked arguments (the PMP system's inner loop)."""
     if s == 0.0:
         return np.zeros(2)
     with np.errstate(over="ignore"):  # an overflow saturates like any other excess
@@ -198,5 +203,5 @@ class PrecisionManipulationPrimitive(LeafSystem):
         if not np.isfinite(v).all():
             discrete_state.set_value(self._state, np.array([0.0, 0.0, 1.0]))
             return
-        u = pmp_motor_velocities(np.clip(v, -1.0, 1.0), self._map, self._speed, self._max)
+        u = _saturated_motor_velocities(np.clip(v, -1.0, 1.0), self._map, self._speed, self._max)
         discrete_state.set_value(self._state, np.array([u[0], u[1], 0.0]))

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from contactkit.common.validation import as_scalar, as_vector
+from contactkit.common.validation import as_matrix, as_scalar, as_vector
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -111,9 +111,15 @@ def relative_pose(frame_pose: ArrayLike, object_pose: ArrayLike) -> np.ndarray:
     """Object pose [x, y, angle] expressed in the frame of a marker pose [x, y, angle]."""
     f = as_vector(frame_pose, "frame_pose", 3)
     o = as_vector(object_pose, "object_pose", 3)
-    c, s = np.cos(f[2]), np.sin(f[2])
-    d = o[:2] - f[:2]
-    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], (o[2] - f[2] + np.pi) % (2 * np.pi) - np.pi])
+    return _relative_poses(f[np.newaxis], o)[0]
+
+
+def _relative_poses(frames: np.ndarray, object_pose: np.ndarray) -> np.ndarray:
+    """`relative_pose` of the object in each row of `frames` (N, 3), checked arrays."""
+    c, s = np.cos(frames[:, 2]), np.sin(frames[:, 2])
+    d = object_pose[:2] - frames[:, :2]
+    angle = (object_pose[2] - frames[:, 2] + np.pi) % (2 * np.pi) - np.pi
+    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], angle])
 
 
 class ModeSequence:
@@ -189,8 +195,11 @@ class ModeLabeller(ModeSequence):
         if pose[1] < self._initial_y - rules.drop_distance:
             return self._detect("drop", time, self._last_valid)
         self._last_valid = time
-        relative = np.array([relative_pose(fingertip_poses[side], pose) for side in sorted(fingertip_poses)])
-        self._history.append((time, pose, self._mean_relative(relative), relative))
+        tips = as_matrix([fingertip_poses[side] for side in sorted(fingertip_poses)], "fingertip_poses", None, 3)
+        relative = _relative_poses(tips, pose)
+        # Each frame's 5-frame means are taken once, when it arrives, over it and the 4 frames
+        # before it: the stuck and sliding rules look them up instead of averaging again.
+        self._history.append((time, pose, self._mean_relative(relative), relative, self._mean_position(pose)))
 
         def sliding():
             old = self._frame_at(time - rules.slide_time)
@@ -206,10 +215,10 @@ class ModeLabeller(ModeSequence):
     def _moving(self, time: float):
         """Whether the object moved stuck_motion or more over the last stuck_window (None
         while the history is shorter)."""
-        then = self._mean_position(time - self._rules.stuck_window)
-        if then is None:
+        then = self._frame_at(time - self._rules.stuck_window)
+        if then is None or then[4] is None:
             return None
-        return bool(np.linalg.norm(self._mean_position(time) - then) >= self._rules.stuck_motion)
+        return bool(np.linalg.norm(self._history[-1][4] - then[4]) >= self._rules.stuck_motion)
 
     def _sliding(self, before: np.ndarray, now: np.ndarray) -> bool:
         """Whether, for a fingertip, the relative pose (rows [x, y, angle]) shifted without turning."""
@@ -218,12 +227,12 @@ class ModeLabeller(ModeSequence):
         turn = np.abs((now[:, 2] - before[:, 2] + np.pi) % (2 * np.pi) - np.pi)
         return bool(np.any((shift > rules.slide_distance) & (turn < rules.slide_max_rotation)))
 
-    def _mean_position(self, time: float, frames: int = 5):
-        """Mean object position of the `frames` stored frames ending at `time`, or None."""
-        older = [p[:2] for t, p, *_ in self._history if t <= time + 1e-9]
-        if len(older) < frames:
+    def _mean_position(self, pose: np.ndarray, frames: int = 5):
+        """Mean object position over the last `frames` frames ending with `pose` (the frame
+        being stored), or None while fewer are stored."""
+        if len(self._history) < frames - 1:
             return None
-        return np.mean(older[-frames:], axis=0)
+        return np.mean([self._history[-k][1][:2] for k in range(frames - 1, 0, -1)] + [pose[:2]], axis=0)
 
     def _mean_relative(self, relative: np.ndarray, frames: int = 5):
         """Mean object pose relative to each fingertip (rows [x, y, angle], fingertips in name
@@ -237,8 +246,7 @@ class ModeLabeller(ModeSequence):
 
     def _frame_at(self, time: float):
         """The latest stored frame at or before `time`, or None if the history is shorter."""
-        best = None
-        for entry in self._history:
+        for entry in reversed(self._history):
             if entry[0] <= time + 1e-9:
-                best = entry
-        return best
+                return entry
+        return None

@@ -150,7 +150,8 @@ def planar_frame(X: RigidTransform) -> tuple[np.ndarray, np.ndarray]:
     """(p (2,), L (2, 2)): the in-plane map x ↦ L x + p of a body frame, for a body whose frame
     is a rotation about z or a mirror (a half turn about y, like the right finger): L is then a
     rotation or a reflection. A planar pose [x, y, angle] cannot describe a mirrored frame."""
-    return X.translation()[:2].copy(), X.rotation().matrix()[:2, :2].copy()
+    M = X.GetAsMatrix34()
+    return M[:2, 3].copy(), M[:2, :2].copy()
 
 
 class T42CameraSensor(LeafSystem):
@@ -182,6 +183,8 @@ class T42CameraSensor(LeafSystem):
         self._bodies = {name: int(index) for name, index in body_indices.items()}
         self._object_outline = np.asarray(object_outline, dtype=float)
         self._pad_outlines = {side: np.asarray(pad_outlines[side], dtype=float) for side in ("left", "right")}
+        cfg = self._config
+        self._marker_noise = np.array([cfg.marker_position_noise, cfg.marker_position_noise, cfg.marker_angle_noise])
         self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self._stream = self.DeclareNumericParameter(BasicVector([0.0, 0.0]))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._frame = self.DeclareAbstractState(AbstractValue.Make(self._empty()))
@@ -223,11 +226,12 @@ class T42CameraSensor(LeafSystem):
         cfg = self._config
         frame = int(round(time * cfg.rate))
         rng = rng_for(seed, "camera", episode, frame)
+        # One draw for every marker: the same numbers, in the same order, as one per marker.
+        noise = rng.normal(size=(len(MARKERS), 3)) * self._marker_noise
         markers = {}
-        for name in MARKERS:
+        for name, marker_noise in zip(MARKERS, noise):
             p, L = frames[name]
-            noise = rng.normal(size=3) * [cfg.marker_position_noise, cfg.marker_position_noise, cfg.marker_angle_noise]
-            markers[name] = np.array([p[0], p[1], np.arctan2(L[1, 0], L[0, 0])]) + noise
+            markers[name] = np.array([p[0], p[1], np.arctan2(L[1, 0], L[0, 0])]) + marker_noise
         exact_object, exact_pads = self.exact_clouds(frames)
         pads = {side: cloud + rng.normal(scale=cfg.cloud_noise, size=cloud.shape) for side, cloud in exact_pads.items()}
         cloud = exact_object + rng.normal(scale=cfg.cloud_noise, size=exact_object.shape)

@@ -1,8 +1,13 @@
 """One data-collection episode end to end: labelled samples, reproducible bit for bit."""
 
+import dataclasses
+import json
+from pathlib import Path
+
 import numpy as np
 
 from contactkit.experiments.mode_detection import EpisodeRunner, ModeDetectionScenario, task_quotas
+from contactkit.experiments.mode_episode import episode_key
 from contactkit.systems.mode_labeller import MODES
 
 
@@ -18,6 +23,30 @@ def test_episode_is_labelled_and_reproducible():
         np.testing.assert_array_equal(f1, f2)
         np.testing.assert_array_equal(b1, b2)
         assert f1.shape == (12,) and b1.shape == (4,) and np.all(np.isfinite(f1))
+
+
+def test_episodes_match_the_recorded_collection():
+    """Three episodes (every mode among their samples) against the samples main's code gave
+    before the collection was made cheaper (tests/data, recorded with the same seed): the labels,
+    sample times and episode ends exactly, the features to rounding (the same arithmetic on the
+    same machine gave them bit for bit)."""
+    recorded = json.loads((Path(__file__).parent / "data" / "t42_lpld_prism_29x60_episodes.json").read_text())
+    scenario = ModeDetectionScenario()
+    config = dataclasses.replace(scenario.station, variant=recorded["variant"], object=recorded["object"])
+    runner = EpisodeRunner(config, scenario.pmp_speed, scenario.rules)
+    modes = set()
+    for expected in recorded["episodes"]:
+        key = episode_key(recorded["variant"], recorded["object"], expected["episode"])
+        result = runner.run(scenario.seed, key, recorded["duration"])
+        assert (result["ended"], result["time"]) == (expected["ended"], expected["time"])
+        assert [(m, t) for m, _, _, t in result["samples"]] == [(m, t) for m, t, _, _ in expected["samples"]]
+        for (_, features, baseline, _), (mode, _, want_features, want_baseline) in zip(
+            result["samples"], expected["samples"]
+        ):
+            np.testing.assert_allclose(features, want_features, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(baseline, want_baseline, rtol=1e-12, atol=1e-15)
+            modes.add(mode)
+    assert modes == set(MODES)
 
 
 def test_protocol_quotas_follow_section_iii_c():
