@@ -242,9 +242,10 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
 
 
 def supervised_job(scenario, model: Any, model_tag: str, variant: str, obj: str, episode: int) -> Chunk:
-    """One test episode without and with the supervisor (same seed): did each drop?"""
+    """One test episode without and with the supervisor (same seed): did each drop? Without the
+    supervisor the classifier would steer nothing, so that run goes without it."""
     key = episode_key(variant, obj, episode)
-    plain = worker_runner(scenario, variant, obj, model=model, model_tag=model_tag)
+    plain = worker_runner(scenario, variant, obj, model_tag=model_tag)
     guarded = worker_runner(scenario, variant, obj, model=model, model_tag=model_tag, supervised=True)
     drops = [r.run(scenario.seed, key, scenario.episode_time)["ended"] == "drop" for r in (plain, guarded)]
     return Chunk({"drops": np.asarray(drops, dtype=np.int64)})

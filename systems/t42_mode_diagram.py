@@ -2,7 +2,7 @@
 online classifier and the drop-avoiding supervisor (paper 002 Sec. III-B and IV).
 
     commander --velocity_reference--> [supervisor] --> PMP --> station.motor_velocity_command
-    station.camera_observation --> features --> [classifier] --manipulation_mode--> [supervisor]
+    station.camera_observation --> [features --> classifier] --manipulation_mode--> [supervisor]
 """
 
 from __future__ import annotations
@@ -93,12 +93,14 @@ def MakeModeDetectionDiagram(
             1.0 / scenario.camera.rate,
         ),
     )
-    features = builder.AddNamedSystem("features", MechanicsFeatureSystem(finger_kinematics(station)))  # pyright: ignore[reportArgumentType]
-    builder.Connect(station.GetOutputPort("camera_observation"), features.GetInputPort("camera_observation"))
-    builder.Connect(commander.GetOutputPort("velocity_reference"), features.GetInputPort("velocity_reference"))
     reference = commander.GetOutputPort("velocity_reference")
     predictor = None
     if classifier is not None:
+        # Only the classifier reads the features online (the collection takes them at the
+        # labelled frames only), so without one the diagram does not carry them.
+        features = builder.AddNamedSystem("features", MechanicsFeatureSystem(finger_kinematics(station)))  # pyright: ignore[reportArgumentType]
+        builder.Connect(station.GetOutputPort("camera_observation"), features.GetInputPort("camera_observation"))
+        builder.Connect(reference, features.GetInputPort("velocity_reference"))
         indices = range(len(FEATURE_NAMES)) if feature_indices is None else feature_indices
         predictor = builder.AddNamedSystem(
             "classifier", ModeClassifierSystem(classifier, indices, len(FEATURE_NAMES), scenario.camera.rate)
