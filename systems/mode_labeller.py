@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -111,15 +112,24 @@ def relative_pose(frame_pose: ArrayLike, object_pose: ArrayLike) -> np.ndarray:
     """Object pose [x, y, angle] expressed in the frame of a marker pose [x, y, angle]."""
     f = as_vector(frame_pose, "frame_pose", 3)
     o = as_vector(object_pose, "object_pose", 3)
-    return _relative_poses(f[np.newaxis], o)[0]
+    return np.array(_relative_pose(f.tolist(), o.tolist()))
 
 
-def _relative_poses(frames: np.ndarray, object_pose: np.ndarray) -> np.ndarray:
-    """`relative_pose` of the object in each row of `frames` (N, 3), checked arrays."""
-    c, s = np.cos(frames[:, 2]), np.sin(frames[:, 2])
-    d = object_pose[:2] - frames[:, :2]
-    angle = (object_pose[2] - frames[:, 2] + np.pi) % (2 * np.pi) - np.pi
-    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], angle])
+# The labeller's per-frame arithmetic is on Python floats: on 3-vectors numpy's call overhead
+# is most of the cost. The operations and their order are numpy's (math.cos and math.sin give
+# numpy's values here; a mean over the frames adds them first to last, as numpy's mean over a
+# short leading axis does), so the labels are the same bit for bit.
+def _relative_pose(f, o) -> tuple:
+    c, s = math.cos(f[2]), math.sin(f[2])
+    dx, dy = o[0] - f[0], o[1] - f[1]
+    return (c * dx + s * dy, -s * dx + c * dy, (o[2] - f[2] + math.pi) % (2 * math.pi) - math.pi)
+
+
+def _mean(values) -> float:
+    total = values[0]
+    for value in values[1:]:
+        total = total + value
+    return total / len(values)
 
 
 class ModeSequence:
@@ -196,10 +206,12 @@ class ModeLabeller(ModeSequence):
             return self._detect("drop", time, self._last_valid)
         self._last_valid = time
         tips = as_matrix([fingertip_poses[side] for side in sorted(fingertip_poses)], "fingertip_poses", None, 3)
-        relative = _relative_poses(tips, pose)
+        o = pose.tolist()
+        relative = tuple(_relative_pose(f, o) for f in tips.tolist())
         # Each frame's 5-frame means are taken once, when it arrives, over it and the 4 frames
         # before it: the stuck and sliding rules look them up instead of averaging again.
-        self._history.append((time, pose, self._mean_relative(relative), relative, self._mean_position(pose)))
+        position = (o[0], o[1])
+        self._history.append((time, position, self._mean_relative(relative), relative, self._mean_position(position)))
 
         def sliding():
             old = self._frame_at(time - rules.slide_time)
@@ -218,31 +230,40 @@ class ModeLabeller(ModeSequence):
         then = self._frame_at(time - self._rules.stuck_window)
         if then is None or then[4] is None:
             return None
-        return bool(np.linalg.norm(self._history[-1][4] - then[4]) >= self._rules.stuck_motion)
+        (x, y), (x0, y0) = self._history[-1][4], then[4]
+        return bool(np.linalg.norm(np.array([x - x0, y - y0])) >= self._rules.stuck_motion)
 
-    def _sliding(self, before: np.ndarray, now: np.ndarray) -> bool:
-        """Whether, for a fingertip, the relative pose (rows [x, y, angle]) shifted without turning."""
+    def _sliding(self, before: tuple, now: tuple) -> bool:
+        """Whether, for a fingertip, the relative pose ([x, y, angle] per fingertip) shifted
+        without turning."""
         rules = self._rules
-        shift = np.linalg.norm(now[:, :2] - before[:, :2], axis=1)
-        turn = np.abs((now[:, 2] - before[:, 2] + np.pi) % (2 * np.pi) - np.pi)
-        return bool(np.any((shift > rules.slide_distance) & (turn < rules.slide_max_rotation)))
+        for (x0, y0, a0), (x, y, a) in zip(before, now):
+            dx, dy = x - x0, y - y0
+            turn = abs((a - a0 + math.pi) % (2 * math.pi) - math.pi)
+            if math.sqrt(dx * dx + dy * dy) > rules.slide_distance and turn < rules.slide_max_rotation:
+                return True
+        return False
 
-    def _mean_position(self, pose: np.ndarray, frames: int = 5):
-        """Mean object position over the last `frames` frames ending with `pose` (the frame
-        being stored), or None while fewer are stored."""
+    def _mean_position(self, position: tuple, frames: int = 5):
+        """Mean object position over the last `frames` frames ending with `position` (the
+        frame being stored), or None while fewer are stored."""
         if len(self._history) < frames - 1:
             return None
-        return np.mean([self._history[-k][1][:2] for k in range(frames - 1, 0, -1)] + [pose[:2]], axis=0)
+        positions = [self._history[-k][1] for k in range(frames - 1, 0, -1)] + [position]
+        return _mean([p[0] for p in positions]), _mean([p[1] for p in positions])
 
-    def _mean_relative(self, relative: np.ndarray, frames: int = 5):
-        """Mean object pose relative to each fingertip (rows [x, y, angle], fingertips in name
+    def _mean_relative(self, relative: tuple, frames: int = 5):
+        """Mean object pose relative to each fingertip ([x, y, angle] per fingertip, in name
         order) over the last `frames` frames ending with `relative`, or None while fewer are
         stored: the camera's noise averaged as for stuck."""
         if len(self._history) < frames - 1:
             return None
-        poses = np.stack([self._history[-k][3] for k in range(frames - 1, 0, -1)] + [relative])
-        turn = (poses[:, :, 2] - relative[:, 2] + np.pi) % (2 * np.pi) - np.pi
-        return np.column_stack([poses[:, :, :2].mean(axis=0), relative[:, 2] + turn.mean(axis=0)])
+        poses = [self._history[-k][3] for k in range(frames - 1, 0, -1)] + [relative]
+        mean = []
+        for side, (_, _, angle) in enumerate(relative):
+            turn = [(p[side][2] - angle + math.pi) % (2 * math.pi) - math.pi for p in poses]
+            mean.append((_mean([p[side][0] for p in poses]), _mean([p[side][1] for p in poses]), angle + _mean(turn)))
+        return tuple(mean)
 
     def _frame_at(self, time: float):
         """The latest stored frame at or before `time`, or None if the history is shorter."""
