@@ -23,7 +23,7 @@ from contactkit.common.random import rng_for
 from contactkit.common.validation import as_index, as_scalar
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Callable, Sequence
 
     from pydrake.geometry import SceneGraphInspector, Shape
     from pydrake.multibody.plant import MultibodyPlant
@@ -63,27 +63,68 @@ class CameraConfig:
         return self
 
 
-@dataclasses.dataclass(frozen=True)
 class CameraObservation:
     """One camera frame, all in the camera frame (= the world x-y plane, m and rad).
 
     markers maps each name of MARKERS to a (3,) pose [x, y, angle]; the object's entry and cloud are
-    present only when `object_visible`. Clouds are (N, 2) arrays.
+    present only when `object_visible`. Clouds are (N, 2) arrays. Read-only (its arrays too).
+
+    The clouds are given, or drawn on first reading by `clouds()` -> (object_cloud, pad_clouds):
+    the camera renders every frame for its markers, and most frames' clouds are never read.
     """
 
-    time: float
-    frame: int
-    markers: dict
-    object_visible: bool
-    object_cloud: np.ndarray
-    pad_clouds: dict
+    __slots__ = ("time", "frame", "markers", "object_visible", "_clouds", "_drawn")
 
-    def __post_init__(self):
-        for array in (*self.markers.values(), self.object_cloud, *self.pad_clouds.values()):
+    def __init__(
+        self,
+        time: float,
+        frame: int,
+        markers: dict,
+        object_visible: bool,
+        object_cloud: np.ndarray | None = None,
+        pad_clouds: dict | None = None,
+        *,
+        clouds: Callable[[], tuple[np.ndarray, dict]] | None = None,
+    ):
+        given = object_cloud is not None and pad_clouds is not None
+        if given == (clouds is not None):
+            raise ValueError("object_cloud, pad_clouds, clouds: expected both clouds or a clouds function")
+        for name, value in (("time", time), ("frame", frame), ("markers", markers), ("object_visible", object_visible)):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "_clouds", clouds)
+        object.__setattr__(self, "_drawn", (object_cloud, pad_clouds) if given else None)
+        for array in markers.values():
+            array.flags.writeable = False
+        if given:
+            self._freeze_clouds()
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"CameraObservation is read-only: cannot set {name!r}")
+
+    def _freeze_clouds(self) -> None:
+        object_cloud, pad_clouds = self._drawn  # pyright: ignore[reportGeneralTypeIssues]
+        for array in (object_cloud, *pad_clouds.values()):
             array.flags.writeable = False
 
+    def _cloud_pair(self) -> tuple[np.ndarray, dict]:
+        if self._drawn is None:
+            object.__setattr__(self, "_drawn", self._clouds())  # pyright: ignore[reportOptionalCall]
+            self._freeze_clouds()
+        return self._drawn  # pyright: ignore[reportReturnType]
+
+    @property
+    def object_cloud(self) -> np.ndarray:
+        return self._cloud_pair()[0]
+
+    @property
+    def pad_clouds(self) -> dict:
+        return self._cloud_pair()[1]
+
+    def __repr__(self) -> str:
+        return f"CameraObservation(time={self.time!r}, frame={self.frame!r}, object_visible={self.object_visible!r})"
+
     def __deepcopy__(self, memo) -> CameraObservation:
-        """Immutable (frozen, read-only arrays), so Drake's copies of the state can share it."""
+        """Immutable (read-only), so Drake's copies of the state can share it."""
         return self
 
 
@@ -232,16 +273,17 @@ class T42CameraSensor(LeafSystem):
         for name, marker_noise in zip(MARKERS, noise):
             p, L = frames[name]
             markers[name] = np.array([p[0], p[1], np.arctan2(L[1, 0], L[0, 0])]) + marker_noise
-        exact_object, exact_pads = self.exact_clouds(frames)
-        pads = {side: cloud + rng.normal(scale=cfg.cloud_noise, size=cloud.shape) for side, cloud in exact_pads.items()}
-        cloud = exact_object + rng.normal(scale=cfg.cloud_noise, size=exact_object.shape)
         visible = bool(frames["object"][0][1] >= cfg.field_of_view_bottom)
         if not visible:
             del markers["object"]
-            cloud = np.zeros((0, 2))
-        return CameraObservation(
-            time=float(time), frame=frame, markers=markers, object_visible=visible, object_cloud=cloud, pad_clouds=pads
-        )
+
+        def clouds():  # the rest of the frame's stream, in the order it always had
+            exact_object, exact_pads = self.exact_clouds(frames)
+            pads = {side: c + rng.normal(scale=cfg.cloud_noise, size=c.shape) for side, c in exact_pads.items()}
+            cloud = exact_object + rng.normal(scale=cfg.cloud_noise, size=exact_object.shape)
+            return (cloud if visible else np.zeros((0, 2))), pads
+
+        return CameraObservation(float(time), frame, markers, visible, clouds=clouds)
 
     def _update(self, context, state) -> None:
         body_poses = self._poses_port.Eval(context)
