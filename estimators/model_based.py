@@ -50,6 +50,9 @@ from contactkit.estimators.contact_estimator_system import ContactEstimatorSyste
 # the round-off of coordinates of a metre, far below any sampling of the surface.
 _SAME_POINT = 1e-9
 
+# Columns of a particle's fit at one instant (`ModelBasedScorer.instant_scores`).
+_FIT_WIDTH = 6
+
 __all__ = ["ModelBasedConfig", "ModelBasedScorer", "ModelBasedEstimator", "make_chain_plant"]
 
 
@@ -405,9 +408,18 @@ class ModelBasedScorer:
 
     def instant_cost(self, particles: np.ndarray, q: np.ndarray, pose_B: np.ndarray, q_rest: np.ndarray) -> np.ndarray:
         """The score each particle adds at one instant: (residual/σ_q)² + (gap/σ_gap)²."""
-        residual, gap = self._score(particles, q, pose_B, q - q_rest)[:2]
+        return self.instant_scores(particles, q, pose_B, q_rest)[0]
+
+    def instant_scores(
+        self, particles: np.ndarray, q: np.ndarray, pose_B: np.ndarray, q_rest: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`instant_cost` (N,) and each particle's fit at the instant (N, _FIT_WIDTH): [residual
+        (rad), link, force (N, 2 in B), contact point (m, 2 in B)], what `conclude` needs of the
+        last instant, so that it need not score the particles again."""
+        residual, gap, link, force, contact = self._score(particles, q, pose_B, q - q_rest)
         c = self.config
-        return (residual / c.noise_std) ** 2 + (gap / c.gap_std) ** 2
+        cost = (residual / c.noise_std) ** 2 + (gap / c.gap_std) ** 2
+        return cost, np.column_stack([residual, link, force, contact])
 
     def _obstacles_on(self, samples, pose_B) -> np.ndarray:
         """Particles [x_W, y_W, ρ] (N·R, 3): for every surface sample at the current posture and
@@ -434,6 +446,7 @@ class ModelBasedScorer:
         instants: list[tuple[np.ndarray, np.ndarray]],
         q_rest: np.ndarray,
         refine: bool = True,
+        last_fit: np.ndarray | None = None,
     ) -> ContactEstimate:
         """The estimate at the last instant.
 
@@ -443,6 +456,9 @@ class ModelBasedScorer:
             sampling of the surface *as it is now*, with centres within `refine_radius` of theirs,
             are scored over the last `refine_instants` instants. The LeafSystem, held to a
             millisecond per update, concludes without it.
+        last_fit: the particles' fit at the last instant (`instant_scores`), when the caller has
+            it: the same numbers, not computed again (a particle's fit does not depend on the
+            others scored with it).
         """
         c = self.config
         if not instants or not np.any(np.isfinite(costs)):
@@ -450,6 +466,7 @@ class ModelBasedScorer:
         q_end, pose_end = instants[-1]
         top = np.argsort(costs)[: c.refine_top]
         candidates, candidate_costs = particles[top[:1]], costs[top[:1]]
+        fit = None if last_fit is None else last_fit[top[:1]]
         if refine:
             self._set_posture(q_end)
             fine = self._obstacles_on(self._fine, pose_end).reshape(len(c.obstacle_radii), -1, 3)
@@ -462,11 +479,15 @@ class ModelBasedScorer:
             if sum(len(x) for x in chosen):
                 candidates = np.vstack(chosen)
                 candidate_costs = np.zeros(len(candidates))
-                for q, pose in instants[-c.refine_instants :]:
-                    candidate_costs += self.instant_cost(candidates, q, pose, q_rest)
+                for q, pose in instants[-c.refine_instants :]:  # the last one is the current instant
+                    cost, fit = self.instant_scores(candidates, q, pose, q_rest)
+                    candidate_costs += cost
         best = int(np.argmin(candidate_costs))
-        winner = candidates[best : best + 1]
-        residual, gap, link, force_B, contact_B = self._score(winner, q_end, pose_end, q_end - q_rest)
+        if fit is None:
+            fit = self.instant_scores(candidates[best : best + 1], q_end, pose_end, q_rest)[1]
+        else:
+            fit = fit[best : best + 1]
+        residual, link, force_B, contact_B = fit[:, 0], fit[:, 1].astype(int), fit[:, 2:4], fit[:, 4:6]
         # Posterior over the coarse particles (flat prior), tempered by the number of instants:
         # successive instants share the rest-posture baseline and the contact's slip, so they
         # are far from independent measurements. Particles of every radius count by where they
@@ -474,7 +495,11 @@ class ModelBasedScorer:
         # mass near the winner, not of the total), which spares projecting most of them.
         w = np.exp(-0.5 * (costs - costs.min()) / len(instants))
         weighty = np.flatnonzero(w > 1e-9)
-        touching_B = self._project(to_frame(pose_end, particles[weighty, :2]))[0]
+        self._set_posture(q_end)
+        if last_fit is None:
+            touching_B = self._project(to_frame(pose_end, particles[weighty, :2]))[0]
+        else:
+            touching_B = last_fit[weighty, 4:6]
         close = np.linalg.norm(touching_B - contact_B, axis=1) <= c.confidence_radius
         confidence = float(w[weighty][close].sum() / w.sum()) if w.sum() > 0 else 0.0
         p = int(link[0])
@@ -502,7 +527,8 @@ class ModelBasedScorer:
         q_rest = as_vector(q_rest, "q_rest", self._n)
         pose = np.zeros(3)
         particles = self.seed_particles(q, pose)
-        return self.conclude(particles, self.instant_cost(particles, q, pose, q_rest), [(q, pose)], q_rest)
+        costs, fit = self.instant_scores(particles, q, pose, q_rest)
+        return self.conclude(particles, costs, [(q, pose)], q_rest, last_fit=fit)
 
     def estimate_trajectory(
         self, q_trajectory: ArrayLike, pose_trajectory: ArrayLike, q_rest: ArrayLike
@@ -530,11 +556,12 @@ class ModelBasedScorer:
                 next_travel, q_last = travel[i] + self.config.instant_spacing, q_traj[i]
         particles = self.seed_particles(q_traj[seed_row], poses[seed_row])
         rows = rows[-self.config.max_instants :] or [0]
-        costs = np.zeros(len(particles))
+        costs, fit = np.zeros(len(particles)), None
         instants = [(q_traj[i], poses[i]) for i in rows]
         for q, pose in instants:
-            costs += self.instant_cost(particles, q, pose, q_rest)
-        return self.conclude(particles, costs, instants, q_rest)
+            cost, fit = self.instant_scores(particles, q, pose, q_rest)
+            costs += cost
+        return self.conclude(particles, costs, instants, q_rest, last_fit=fit)
 
 
 # The system's bookkeeping: phase (0 waiting for onset, 1 tracking), hand travel at which the next
@@ -604,6 +631,8 @@ class ModelBasedEstimator(ContactEstimatorSystem):
         self._q_last = self.DeclareDiscreteState(np.zeros(self._n))  # q at onset or the last instant  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._particles = self.DeclareDiscreteState(np.zeros(3 * self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._costs = self.DeclareDiscreteState(np.zeros(self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
+        # Each particle's fit at the newest instant, as its slice scored it: what concluding needs.
+        self._fit = self.DeclareDiscreteState(np.zeros(_FIT_WIDTH * self._N))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._instants = self.DeclareDiscreteState(np.zeros(c.max_instants * (self._n + 3)))  # pyright: ignore[reportArgumentType, reportCallIssue]
         self._declare_update(self._update)
 
@@ -676,12 +705,16 @@ class ModelBasedEstimator(ContactEstimatorSystem):
         step = int(track.step)
         if step < self._slices:  # score one slice against the newest instant's stored posture
             part = slice(step * self._slice, min((step + 1) * self._slice, self._N))
-            costs[part] += self._core.instant_cost(particles[part], rows[-1, : self._n], rows[-1, self._n :], q_rest)
+            cost, fit = self._core.instant_scores(particles[part], rows[-1, : self._n], rows[-1, self._n :], q_rest)
+            costs[part] += cost
             track.step = step + 1
             discrete_state.get_mutable_vector(self._costs).SetFromVector(costs)
+            fits = discrete_state.get_mutable_vector(self._fit).get_mutable_value()
+            fits[part.start * _FIT_WIDTH : part.stop * _FIT_WIDTH] = fit.ravel()
         else:
+            fit = context.get_discrete_state(self._fit).get_value().reshape(-1, _FIT_WIDTH)
             estimate = self._core.conclude(
-                particles, costs, [(r[: self._n], r[self._n :]) for r in rows], q_rest, refine=False
+                particles, costs, [(r[: self._n], r[self._n :]) for r in rows], q_rest, refine=False, last_fit=fit
             )
             track.step = -1
             self._set_estimate(discrete_state, estimate)
