@@ -50,6 +50,9 @@ from contactkit.estimators.contact_estimator_system import ContactEstimatorSyste
 # the round-off of coordinates of a metre, far below any sampling of the surface.
 _SAME_POINT = 1e-9
 
+# The tangent ẑ × n of a normal n is n reversed times this.
+_TANGENT = np.array([-1.0, 1.0])
+
 # Columns of a particle's fit at one instant (`ModelBasedScorer.instant_scores`).
 _FIT_WIDTH = 6
 
@@ -111,30 +114,34 @@ class ModelBasedConfig:
     obstacle_radii: tuple[float, ...] = (0.01,)
 
 
-def _nnls_two(A1, A2, b):
-    """Vectorised min ||α1 A1 + α2 A2 − b||², α >= 0, for N problems: A1, A2, b of shape (N, n).
+def _nnls_two(A, b):
+    """Vectorised min ||α1 A1 + α2 A2 − b||², α >= 0, for N problems: A (N, 2, n) holds A1 and
+    A2 (A[:, 0], A[:, 1]), b is (N, n).
 
     Enumerates the active sets {1, 2}, {1}, {2}, {} and keeps the best feasible one (the first
-    of equals, in that order): exact. Returns α (N, 2) and the residual norms (N,).
+    of equals, in that order): exact. Returns α (N, 2) and the residual norms (N,). The two
+    one-variable sets are solved side by side, as rows 0 and 1 of (2, N) arrays.
     """
-    g11 = np.einsum("ij,ij->i", A1, A1)
-    g12 = np.einsum("ij,ij->i", A1, A2)
-    g22 = np.einsum("ij,ij->i", A2, A2)
-    h1 = np.einsum("ij,ij->i", A1, b)
-    h2 = np.einsum("ij,ij->i", A2, b)
+    g = np.einsum("ikj,ikj->ki", A, A)  # [A1·A1, A2·A2]
+    g12 = np.einsum("ij,ij->i", A[:, 0], A[:, 1])
+    h = np.einsum("ikj,ij->ki", A, b)  # [A1·b, A2·b]
     bb = np.einsum("ij,ij->i", b, b)
+    g11, g22, h1, h2 = g[0], g[1], h[0], h[1]
     det = g11 * g22 - g12 * g12
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        x1, x2 = (h1 * g22 - g12 * h2) / det, (g11 * h2 - g12 * h1) / det
-        one = np.where(g11 > 0, np.maximum(h1 / g11, 0.0), 0.0)
-        two = np.where(g22 > 0, np.maximum(h2 / g22, 0.0), 0.0)
-        both = np.isfinite(x1) & np.isfinite(x2) & (x1 >= 0.0) & (x2 >= 0.0)
-        a1, a2 = np.where(both, x1, 0.0), np.where(both, x2, 0.0)  # infeasible rows: no inf·0 below
-        best = np.where(both, a1**2 * g11 + 2 * a1 * a2 * g12 + a2**2 * g22 - 2 * (a1 * h1 + a2 * h2) + bb, np.inf)
+        x = np.array([h1 * g22 - g12 * h2, g11 * h2 - g12 * h1]) / det
+        single = np.where(g > 0, np.maximum(h / g, 0.0), 0.0)  # [the {1} solution, the {2} one]
+        feasible = (x >= 0.0) & (x < np.inf)
+        both = feasible[0] & feasible[1]
+        a = np.where(both, x, 0.0)  # infeasible rows: no inf·0 below
+        a1, a2 = a[0], a[1]
+        squares = a**2 * g
+        best = np.where(both, squares[0] + 2 * a1 * a2 * g12 + squares[1] - 2 * (a1 * h1 + a2 * h2) + bb, np.inf)
+    single_cost = single**2 * g - 2 * (single * h) + bb
     alpha1, alpha2 = a1, a2
     for c1, c2, cost in (
-        (one, 0.0, one**2 * g11 - 2 * (one * h1) + bb),
-        (0.0, two, two**2 * g22 - 2 * (two * h2) + bb),
+        (single[0], 0.0, single_cost[0]),
+        (0.0, single[1], single_cost[1]),
         (0.0, 0.0, bb),
     ):
         better = cost < best
@@ -229,55 +236,81 @@ class _Outlines:
         # of equals is the one kept, so a repeat is never chosen).
         width = max(len(t) for t in table)
         self.edges_of = np.array([t + [t[0]] * (width - len(t)) for t in table])
-        self.first_edge = np.array([t[0] for t in table])
         per_link = [np.flatnonzero(self.shape_link == i).tolist() for i in range(self.num_links)]
         width = max(len(t) for t in per_link)
         self.shapes_of = np.array([t + [t[0]] * (width - len(t)) for t in per_link])
-        self.first_shape = np.array([t[0] for t in per_link])
+        # The same tables by rows, (width, H) and (width, n), for minima over whole rows.
+        self.edge_rows, self.shape_rows = self.edges_of.T.copy(), self.shapes_of.T.copy()
+        # One shape per link, in link order: a link's gap is its shape's.
+        self.shape_per_link = bool(np.array_equal(self.shape_link, np.arange(self.num_links)))
+        self.degenerate = self.denom == 0.0  # a disc: its one edge has no length
+        self.any_degenerate = bool(self.degenerate.any())
 
-    def project(self, p_B, R, origins):
-        """For points p_B (N, 2) with the links at rotations R (n, 2, 2) and origins (n, 2) in B:
-        the closest outline points (N, 2), outward normals (N, 2), signed distances (N,;
-        negative inside), the links and the shared links (N,), as `_project` documents."""
-        # The edges placed in B: distances and the sides of edges do not depend on the frame.
+    def place(self, R, origins) -> tuple[np.ndarray, ...]:
+        """The edges in B with the links at rotations R (n, 2, 2) and origins (n, 2), for
+        `project`: the x and y of their starts and of their vectors (E, 1 each), the starts and
+        vectors (E, 2) and the outward normals (E, 2)."""
         Re = R[self.edge_link]
         a = np.einsum("ekj,ej->ek", Re, self.a) + origins[self.edge_link]
         ab = np.einsum("ekj,ej->ek", Re, self.ab)
-        abx, aby = ab[:, :1], ab[:, 1:]
-        diff_x = p_B[None, :, 0] - a[:, :1]  # (E, N)
-        diff_y = p_B[None, :, 1] - a[:, 1:]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (diff_x * abx + diff_y * aby) / self.denom[:, None]
-        t = np.where(self.denom[:, None] == 0.0, 0.0, np.clip(t, 0.0, 1.0))
+        return a[:, :1], a[:, 1:], ab[:, :1], ab[:, 1:], a, ab, np.einsum("ekj,ej->ek", Re, self.normal)
+
+    def project(self, p_B, placed):
+        """For points p_B (N, 2) and the edges `placed` in B: the closest outline points (N, 2),
+        outward normals (N, 2), signed distances (N,; negative inside), the links and the shared
+        links (N,), as `_project` documents."""
+        ax, ay, abx, aby, a, ab, edge_normals = placed
+        n_points = len(p_B)
+        diff_x = p_B[:, 0] - ax  # (E, N)
+        diff_y = p_B[:, 1] - ay
+        t = diff_x * abx
+        t += diff_y * aby
+        if self.any_degenerate:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t /= self.denom[:, None]
+            t = np.where(self.degenerate[:, None], 0.0, t.clip(0.0, 1.0))
+        else:
+            t /= self.denom[:, None]
+            t = t.clip(0.0, 1.0)
         dx = diff_x - t * abx
         dy = diff_y - t * aby
-        dist = np.sqrt(dx * dx + dy * dy)
-        outside = abx * diff_y - aby * diff_x < 0.0
-        n_points = len(p_B)
-        # Per shape (its edges are consecutive): the distance to its closest edge and whether the
-        # point is inside it; per link (its shapes are consecutive): the closest shape's gap.
-        best = np.minimum.reduceat(dist, self.first_edge, axis=0)  # (H, N)
-        inside = ~np.logical_or.reduceat(outside, self.first_edge, axis=0) & self.closed[:, None]  # pyright: ignore[reportArgumentType, reportCallIssue]
+        dist = dx * dx
+        dist += dy * dy
+        np.sqrt(dist, out=dist)
+        cross = abx * diff_y  # < 0: outside the edge
+        cross -= aby * diff_x
+        # Per shape: the distance to its closest edge and whether the point is inside it (on the
+        # inner side of every edge); per link: the closest shape's gap. Over the rows of the
+        # padded tables, whose repeats change no minimum.
+        best = np.minimum.reduce(dist[self.edge_rows], axis=0)  # (H, N)
+        inside = np.minimum.reduce(cross[self.edge_rows], axis=0) >= 0.0
+        inside &= self.closed[:, None]  # pyright: ignore[reportArgumentType, reportCallIssue]
         r = self.radius[:, None]  # pyright: ignore[reportArgumentType, reportCallIssue]
         signed = np.where(inside, -(best + r), best - r)
         gap = np.abs(signed)
-        gaps = np.minimum.reduceat(gap, self.first_shape, axis=0)  # (n, N)
-        on = gaps <= gaps.min(axis=0) + _SAME_POINT
-        link = np.argmax(on, axis=0)
-        shared = self.num_links - 1 - np.argmax(on[::-1], axis=0)
-        # The chosen link's closest shape and that shape's closest edge (the first of equals).
+        gaps = gap if self.shape_per_link else np.minimum.reduce(gap[self.shape_rows], axis=0)  # (n, N)
+        on = gaps <= np.minimum.reduce(gaps, axis=0) + _SAME_POINT
+        link = on.argmax(axis=0)
+        shared = self.num_links - 1 - on[::-1].argmax(axis=0)
+        # The chosen link's closest shape and that shape's closest edge (the first of equals),
+        # picked from the (H, N) and (E, N) tables by flat index.
         cols = np.arange(n_points)
-        shapes = self.shapes_of[link].T  # (width, N)
-        h = shapes[np.argmin(gap[shapes, cols], axis=0), cols]
-        edges = self.edges_of[h].T
-        e = edges[np.argmin(dist[edges, cols], axis=0), cols]
-        b = best[h, cols]
-        core = a[e] + t[e, cols][:, None] * ab[e]
+        if self.shape_per_link:
+            h = link
+        else:
+            shapes = self.shapes_of[link].T  # (width, N)
+            h = shapes[gap.ravel()[shapes * n_points + cols].argmin(axis=0), cols]
+        edges = self.edges_of[h].T  # (width, N)
+        e = edges[dist.ravel()[edges * n_points + cols].argmin(axis=0), cols]
+        at_h = h * n_points + cols
+        b = best.ravel()[at_h]
+        core = a[e] + t.ravel()[e * n_points + cols][:, None] * ab[e]
         d = p_B - core
-        edge_normal = np.einsum("nkj,nj->nk", Re[e], self.normal[e])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            n = np.where(((b > _SAME_POINT) & ~inside[h, cols])[:, None], d / b[:, None], edge_normal)
-        return core + self.radius[h][:, None] * n, n, signed[h, cols], link, shared
+        # Away from the core the normal points from it to the point; on it (or inside a
+        # polygon), the edge's.
+        n = edge_normals[e]
+        np.divide(d, b[:, None], out=n, where=((b > _SAME_POINT) & ~inside.ravel()[at_h])[:, None])
+        return core + self.radius[h][:, None] * n, n, signed.ravel()[at_h], link, shared
 
 
 class ModelBasedScorer:
@@ -317,10 +350,12 @@ class ModelBasedScorer:
         self._n = chain.num_links
         self._k = as_positive_vector(chain.stiffness if stiffness is None else stiffness, "stiffness", self._n)
         self._signs = np.asarray(chain.joint_signs, dtype=float)
+        self._joints = np.arange(self._n)[None, :]
         self._origins = np.zeros((self._n, 2))
         self._R = np.tile(np.eye(2), (self._n, 1, 1))
         self._posture = None
         self._outlines = _Outlines(chain.link_shapes)
+        self._placed = self._outlines.place(self._R, self._origins)
         self._coarse = self._samples(c.spacing)
         self._fine = self._samples(c.refine_spacing)
 
@@ -348,7 +383,9 @@ class ModelBasedScorer:
         self._origins, angles = self.chain.link_poses(q)
         self._posture = np.array(q, dtype=float)
         c, s = np.cos(angles), np.sin(angles)
-        self._R = np.stack([np.stack([c, -s], axis=1), np.stack([s, c], axis=1)], axis=1)
+        self._R = np.empty((self._n, 2, 2))
+        self._R[:, 0, 0], self._R[:, 0, 1], self._R[:, 1, 0], self._R[:, 1, 1] = c, -s, s, c
+        self._placed = self._outlines.place(self._R, self._origins)
 
     def _surface_in_B(self, samples) -> tuple[np.ndarray, np.ndarray]:
         """B points and outward normals (N, 2) of link-frame samples at the current posture."""
@@ -366,7 +403,7 @@ class ModelBasedScorer:
         caps of two capsules about their common joint, on the outer side of the bend) the point
         is on both bodies: `link` is the lower and `shared` the higher of them (elsewhere
         `shared` == `link`), whichever of them the round-off of their distances favours."""
-        return self._outlines.project(p_B, self._R, self._origins)
+        return self._outlines.project(p_B, self._placed)
 
     # -- scoring ----------------------------------------------------------------------------------
     def _score(self, particles, q, pose_B, dq):
@@ -380,30 +417,32 @@ class ModelBasedScorer:
         self._set_posture(q)
         surf, normal, signed, link, shared = self._project(to_frame(pose_B, particles[:, :2]))
         gap = signed - particles[:, 2]
-        rx = surf[:, :1] - self._origins[None, :, 0]  # (N, n): c - o_j
-        ry = surf[:, 1:] - self._origins[None, :, 1]
-        n2 = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
-        tangent = np.column_stack([-n2[:, 1], n2[:, 0]])
-        mu = self.config.friction
-        e1, e2 = -n2 + mu * tangent, -n2 - mu * tangent
-        # K⁻¹ J_cᵀ e for both cone edges, every joint (column j: σ_j (c - o_j) × e / k_j).
-        M1 = (rx * e1[:, 1:] - ry * e1[:, :1]) * self._signs / self._k
-        M2 = (rx * e2[:, 1:] - ry * e2[:, :1]) * self._signs / self._k
-        joints = np.arange(self._n)[None, :]
-
-        def fit(rows, on_link):
-            reached = joints <= on_link[:, None]
-            A1, A2 = np.where(reached, M1[rows], 0.0), np.where(reached, M2[rows], 0.0)
-            return _nnls_two(A1, A2, np.broadcast_to(dq, A1.shape))
-
-        alpha, residual = fit(slice(None), link)
-        both = np.flatnonzero(shared != link)
+        rx = surf[:, :1] - self._origins[:, 0]  # (N, n): c - o_j
+        ry = surf[:, 1:] - self._origins[:, 1]
+        n2 = normal / np.maximum(np.sqrt(np.add.reduce(normal * normal, axis=1, keepdims=True)), 1e-300)
+        slide = self.config.friction * (n2[:, ::-1] * _TANGENT)  # μ times the tangent ẑ × n
+        inward = -n2
+        cone = np.empty((len(n2), 2, 2))  # the cone's edges e1 = -n + μt, e2 = -n - μt
+        np.add(inward, slide, out=cone[:, 0])
+        np.subtract(inward, slide, out=cone[:, 1])
+        # K⁻¹ J_cᵀ e for both cone edges, every joint (M[:, c, j]: σ_j (c - o_j) × e_c / k_j).
+        M = (rx[:, None, :] * cone[:, :, 1:] - ry[:, None, :] * cone[:, :, :1]) * self._signs / self._k
+        # One fit per particle on its link and, below them, one per particle on two links on the
+        # other one (each row's fit is its own: the two sets are solved in one call).
+        both = (shared != link).nonzero()[0]
         if len(both):
-            alpha_s, residual_s = fit(both, shared[both])
+            M, on_link = np.concatenate([M, M[both]]), np.concatenate([link, shared[both]])
+        else:
+            on_link = link
+        reached = (self._joints <= on_link[:, None])[:, None, :]
+        alpha, residual = _nnls_two(np.where(reached, M, 0.0), dq[None, :])
+        if len(both):
+            count = len(link)
+            alpha_s, residual_s, alpha, residual = alpha[count:], residual[count:], alpha[:count], residual[:count]
             better = residual_s < residual[both]
             take = both[better]
             alpha[take], residual[take], link[take] = alpha_s[better], residual_s[better], shared[take]
-        force = alpha[:, :1] * e1 + alpha[:, 1:] * e2
+        force = alpha[:, :1] * cone[:, 0] + alpha[:, 1:] * cone[:, 1]
         return residual, gap, link, force, surf
 
     def instant_cost(self, particles: np.ndarray, q: np.ndarray, pose_B: np.ndarray, q_rest: np.ndarray) -> np.ndarray:

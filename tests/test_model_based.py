@@ -31,7 +31,7 @@ ESTIMATOR = shadow_finger_model_based(K)
 def test_two_variable_nnls_is_exact(seed):
     rng = np.random.default_rng(seed)
     A1, A2, b = rng.normal(size=(3, 5, 4))
-    alpha, residual = _nnls_two(A1, A2, b)
+    alpha, residual = _nnls_two(np.stack([A1, A2], axis=1), b)
     for i in range(5):
         x, r = nnls(np.column_stack([A1[i], A2[i]]), b[i])
         assert residual[i] == pytest.approx(r, abs=1e-10)
