@@ -248,12 +248,13 @@ class _Outlines:
 
     def place(self, R, origins) -> tuple[np.ndarray, ...]:
         """The edges in B with the links at rotations R (n, 2, 2) and origins (n, 2), for
-        `project`: the x and y of their starts and of their vectors (E, 1 each), the starts and
-        vectors (E, 2) and the outward normals (E, 2)."""
+        `project`: the x and y of their starts and of their vectors (E, 1 each), and the starts,
+        vectors and outward normals by coordinate (2, E each)."""
         Re = R[self.edge_link]
         a = np.einsum("ekj,ej->ek", Re, self.a) + origins[self.edge_link]
         ab = np.einsum("ekj,ej->ek", Re, self.ab)
-        return a[:, :1], a[:, 1:], ab[:, :1], ab[:, 1:], a, ab, np.einsum("ekj,ej->ek", Re, self.normal)
+        normal = np.einsum("ekj,ej->ek", Re, self.normal)
+        return a[:, :1], a[:, 1:], ab[:, :1], ab[:, 1:], a.T.copy(), ab.T.copy(), normal.T.copy()
 
     def project(self, p_B, placed):
         """For points p_B (N, 2) and the edges `placed` in B: the closest outline points (N, 2),
@@ -304,13 +305,13 @@ class _Outlines:
         e = edges[dist.ravel()[edges * n_points + cols].argmin(axis=0), cols]
         at_h = h * n_points + cols
         b = best.ravel()[at_h]
-        core = a[e] + t.ravel()[e * n_points + cols][:, None] * ab[e]
-        d = p_B - core
-        # Away from the core the normal points from it to the point; on it (or inside a
-        # polygon), the edge's.
-        n = edge_normals[e]
-        np.divide(d, b[:, None], out=n, where=((b > _SAME_POINT) & ~inside.ravel()[at_h])[:, None])
-        return core + self.radius[h][:, None] * n, n, signed.ravel()[at_h], link, shared
+        # By coordinate from here, (2, N): the closest point of the core, and the normal there:
+        # away from the core from it to the point; on it (or inside a polygon), the edge's.
+        core = a[:, e] + t.ravel()[e * n_points + cols] * ab[:, e]
+        d = p_B.T - core
+        n = edge_normals[:, e]
+        np.divide(d, b, out=n, where=(b > _SAME_POINT) & ~inside.ravel()[at_h])
+        return (core + self.radius[h] * n).T, n.T, signed.ravel()[at_h], link, shared
 
 
 class ModelBasedScorer:
@@ -417,33 +418,36 @@ class ModelBasedScorer:
         self._set_posture(q)
         surf, normal, signed, link, shared = self._project(to_frame(pose_B, particles[:, :2]))
         gap = signed - particles[:, 2]
-        rx = surf[:, :1] - self._origins[:, 0]  # (N, n): c - o_j
-        ry = surf[:, 1:] - self._origins[:, 1]
-        n2 = normal / np.maximum(np.sqrt(np.add.reduce(normal * normal, axis=1, keepdims=True)), 1e-300)
-        slide = self.config.friction * (n2[:, ::-1] * _TANGENT)  # μ times the tangent ẑ × n
+        # Joint by joint, particles along the rows (long inner loops): c - o_j (n, N), the cone's
+        # edges e1 = -n + μt, e2 = -n - μt (2, 2, N), with t = ẑ × n.
+        rx = surf[:, 0] - self._origins[:, :1]
+        ry = surf[:, 1] - self._origins[:, 1:]
+        normal = normal.T
+        n2 = normal / np.maximum(np.sqrt(np.add.reduce(normal * normal, axis=0)), 1e-300)
+        slide = self.config.friction * (n2[::-1] * _TANGENT[:, None])
         inward = -n2
-        cone = np.empty((len(n2), 2, 2))  # the cone's edges e1 = -n + μt, e2 = -n - μt
-        np.add(inward, slide, out=cone[:, 0])
-        np.subtract(inward, slide, out=cone[:, 1])
-        # K⁻¹ J_cᵀ e for both cone edges, every joint (M[:, c, j]: σ_j (c - o_j) × e_c / k_j).
-        M = (rx[:, None, :] * cone[:, :, 1:] - ry[:, None, :] * cone[:, :, :1]) * self._signs / self._k
-        # One fit per particle on its link and, below them, one per particle on two links on the
+        cone = np.empty((2, 2, len(particles)))
+        np.add(inward, slide, out=cone[0])
+        np.subtract(inward, slide, out=cone[1])
+        # K⁻¹ J_cᵀ e for both cone edges, every joint (M[c, j]: σ_j (c - o_j) × e_c / k_j), (2, n, N).
+        M = (rx * cone[:, 1:] - ry * cone[:, :1]) * self._signs[:, None] / self._k[:, None]
+        # One fit per particle on its link and, after them, one per particle on two links on the
         # other one (each row's fit is its own: the two sets are solved in one call).
         both = (shared != link).nonzero()[0]
         if len(both):
-            M, on_link = np.concatenate([M, M[both]]), np.concatenate([link, shared[both]])
+            M, on_link = np.concatenate([M, M[:, :, both]], axis=2), np.concatenate([link, shared[both]])
         else:
             on_link = link
-        reached = (self._joints <= on_link[:, None])[:, None, :]
-        alpha, residual = _nnls_two(np.where(reached, M, 0.0), dq[None, :])
+        A = np.where(self._joints.T <= on_link, M, 0.0).transpose(2, 0, 1).copy()  # (N, 2, n)
+        alpha, residual = _nnls_two(A, dq[None, :])
         if len(both):
             count = len(link)
             alpha_s, residual_s, alpha, residual = alpha[count:], residual[count:], alpha[:count], residual[:count]
             better = residual_s < residual[both]
             take = both[better]
             alpha[take], residual[take], link[take] = alpha_s[better], residual_s[better], shared[take]
-        force = alpha[:, :1] * cone[:, 0] + alpha[:, 1:] * cone[:, 1]
-        return residual, gap, link, force, surf
+        force = alpha[:, 0] * cone[0] + alpha[:, 1] * cone[1]
+        return residual, gap, link, force.T, surf
 
     def instant_cost(self, particles: np.ndarray, q: np.ndarray, pose_B: np.ndarray, q_rest: np.ndarray) -> np.ndarray:
         """The score each particle adds at one instant: (residual/σ_q)² + (gap/σ_gap)²."""
