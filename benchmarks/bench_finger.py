@@ -1,9 +1,9 @@
 """Paper 000: station speed, estimator cost, identification solve time, reproduction wall time.
 
-Targets (issues 2 and 3): station >= 20x real time; an estimator update <= 50 µs (model-based
-<= 1 ms); the full 700-collision reproduction < 2 min on 2 cores (the closed-loop demos are timed
-by bench_finger_demos). Real-time factors are also given in CPU time, which other processes on
-the machine disturb less than wall time.
+Targets (issues 2, 3 and 9): station >= 20x real time; an estimator update <= 50 µs (model-based
+<= 1 ms on average and at its slowest); the full 700-collision reproduction < 2 min on 2 cores
+(the closed-loop demos are timed by bench_finger_demos). Real-time factors and update costs are
+also given in CPU time, which other processes on the machine disturb less than wall time.
 """
 
 import os
@@ -74,10 +74,11 @@ def estimator_costs(figures):
 
 def _update_cost_in_diagram(make_system, q_path, pose_path, rate, seconds=4.0, replays=5):
     """Per update of an estimator LeafSystem fed a recorded collision (inputs changed every
-    update, so each update does its real work), inside a Simulator: (mean, worst) µs of wall time
-    and of this process's CPU time, which the machine's other processes disturb less. The
-    collision is replayed `replays` times through a fresh system; worst is the median over the
-    replays of each one's slowest update, so that one scheduler hiccup does not make the figure."""
+    update, so each update does its real work), inside a Simulator, in µs of wall time and of
+    this process's CPU time (which the machine's other processes disturb less): the mean, the
+    99th percentile of all updates, and the slowest. The collision is replayed `replays` times
+    through a fresh system; the slowest is the median over the replays of each one's slowest
+    update, so that one scheduler hiccup does not make the figure."""
     wall, cpu, wall_worst, cpu_worst = [], [], [], []
     for _ in range(replays):
         system = make_system()
@@ -101,8 +102,10 @@ def _update_cost_in_diagram(make_system, q_path, pose_path, rate, seconds=4.0, r
         cpu_worst.append(max(replay_cpu))
     return {
         "us": 1e6 * float(np.mean(wall)),
+        "p99_us": 1e6 * float(np.percentile(wall, 99)),
         "max_us": 1e6 * float(np.median(wall_worst)),
         "cpu_us": 1e6 * float(np.mean(cpu)),
+        "cpu_p99_us": 1e6 * float(np.percentile(cpu, 99)),
         "cpu_max_us": 1e6 * float(np.median(cpu_worst)),
     }
 
