@@ -9,7 +9,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from scipy.optimize import nnls
 
-from contactkit.common.planar import cross2, from_frame
+from contactkit.common.planar import cross2, from_frame, to_frame
 from contactkit.estimators.model_based import (
     ModelBasedConfig,
     ModelBasedEstimator,
@@ -98,6 +98,33 @@ def test_a_point_on_two_knuckle_caps_is_scored_as_a_contact_on_either(on_child):
     assert residual[0] == pytest.approx(0.0, abs=1e-8) and gap[0] == pytest.approx(0.0, abs=1e-12)
     assert fitted_link[0] == link
     np.testing.assert_allclose(fitted_force[0], force, rtol=1e-9)
+
+
+def test_a_particles_fit_is_its_own_and_concluding_from_it_changes_nothing():
+    """The LeafSystem scores an instant's particles in slices and concludes from the fits the
+    slices computed: right only if a particle's numbers do not depend on the others scored with
+    it (alone, in any slice, with all: bit for bit), including the particles on two knuckle caps,
+    which are fitted twice."""
+    q_seed = Q0 + np.deg2rad([0.0, 1.0, 12.0, 0.5])
+    q = Q0 + np.deg2rad([0.3, 4.0, 18.0, 1.0])
+    pose = np.array([0.002, -0.001, 0.01])
+    particles = ESTIMATOR.seed_particles(q_seed, np.zeros(3))
+    ESTIMATOR._set_posture(q)
+    _, _, _, link, shared = ESTIMATOR._project(to_frame(pose, particles[:, :2]))
+    assert np.count_nonzero(shared != link) > 0
+    cost, fit = ESTIMATOR.instant_scores(particles, q, pose, Q0)
+    parts = [slice(i, i + 1) for i in range(len(particles))] + [slice(0, 301), slice(301, None), slice(250, 420)]
+    for part in parts:
+        part_cost, part_fit = ESTIMATOR.instant_scores(particles[part], q, pose, Q0)
+        np.testing.assert_array_equal(part_cost, cost[part])
+        np.testing.assert_array_equal(part_fit, fit[part])
+    instants = [(q_seed, np.zeros(3)), (q, pose)]
+    costs = ESTIMATOR.instant_cost(particles, q_seed, np.zeros(3), Q0) + cost
+    for refine in (False, True):
+        np.testing.assert_array_equal(
+            ESTIMATOR.conclude(particles, costs, instants, Q0, refine=refine, last_fit=fit).to_vector(),
+            ESTIMATOR.conclude(particles, costs, instants, Q0, refine=refine).to_vector(),
+        )
 
 
 def test_noise_free_collisions_at_the_ten_locations():
