@@ -622,11 +622,11 @@ class ModelBasedEstimator(ContactEstimatorSystem):
     joint, which places the particles anew: the obstacle moved) adds one instant's scores and
     concludes (without the batch estimate's refinement). To hold every update under a
     millisecond, an instant's work is spread over `score_slices` + 1 updates: each of the first
-    scores one slice of the particles against the instant's stored posture, the last concludes,
-    so the estimate lags the instant by `score_slices` updates (8 ms at 250 Hz) and an instant
-    that comes due meanwhile waits for the next free update (timings: benchmarks/bench_finger.py).
-    Particles and scores live in the context's discrete state. `hand_pose_measured` may be left
-    unconnected: the chain's base is then fixed.
+    scores one slice of the particles against the instant's stored posture, the last concludes
+    from the fits the slices kept, so the estimate lags the instant by `score_slices` updates
+    (8 ms at 250 Hz) and an instant that comes due meanwhile waits for the next free update
+    (timings: benchmarks/bench_finger.py). Particles, scores and fits live in the context's
+    discrete state. `hand_pose_measured` may be left unconnected: the chain's base is then fixed.
 
     .. pydrake_system::
 
