@@ -102,13 +102,13 @@ class CameraObservation:
         raise AttributeError(f"CameraObservation is read-only: cannot set {name!r}")
 
     def _freeze_clouds(self) -> None:
-        object_cloud, pad_clouds = self._drawn  # pyright: ignore[reportGeneralTypeIssues]
+        object_cloud, pad_clouds = self._drawn
         for array in (object_cloud, *pad_clouds.values()):
             array.flags.writeable = False
 
     def _cloud_pair(self) -> tuple[np.ndarray, dict]:
         if self._drawn is None:
-            object.__setattr__(self, "_drawn", self._clouds())  # pyright: ignore[reportOptionalCall]
+            object.__setattr__(self, "_drawn", self._clouds())
             self._freeze_clouds()
         return self._drawn  # pyright: ignore[reportReturnType]
 

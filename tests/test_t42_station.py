@@ -5,7 +5,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from contactkit.controllers.precision_primitives import DIRECTIONS, pmp_motor_velocities
-from contactkit.systems.t42_camera import MARKERS, CameraConfig
+from contactkit.systems.t42_camera import MARKERS, CameraConfig, CameraObservation
 from contactkit.systems.t42_station import (
     OBJECTS,
     MakeT42Station,
@@ -164,6 +164,29 @@ def test_camera_noise_is_seeded_per_episode():
         frames.append(station.GetOutputPort("camera_observation").Eval(ctx).markers["object"])
     np.testing.assert_array_equal(frames[0], frames[1])
     assert not np.allclose(frames[0], frames[2])
+
+
+def test_camera_observation_draws_its_clouds_once_when_read():
+    with pytest.raises(ValueError, match="clouds"):
+        CameraObservation(0.0, 0, {"object": np.zeros(3)}, True)
+    with pytest.raises(ValueError, match="clouds"):
+        CameraObservation(0.0, 0, {}, True, np.zeros((0, 2)), {}, clouds=lambda: (np.zeros((0, 2)), {}))
+    drawn = []
+
+    def clouds():
+        drawn.append(1)
+        return np.ones((3, 2)), {"left": np.zeros((2, 2))}
+
+    obs = CameraObservation(0.5, 15, {"object": np.zeros(3)}, True, clouds=clouds)
+    assert drawn == []
+    assert obs.object_cloud.shape == (3, 2) and obs.pad_clouds["left"].shape == (2, 2)
+    assert obs.object_cloud is obs.object_cloud and drawn == [1]
+    with pytest.raises(AttributeError, match="read-only"):
+        obs.time = 1.0  # pyright: ignore[reportAttributeAccessIssue]
+    with pytest.raises(ValueError, match="read-only"):
+        obs.object_cloud[0, 0] = 2.0
+    with pytest.raises(ValueError, match="read-only"):
+        obs.markers["object"][0] = 2.0
 
 
 def test_finger_kinematics_read_from_the_plant():
