@@ -250,14 +250,11 @@ class CarryTask:
 
 def _cross(a, b):
     """a × b over the last axis (broadcasting), cheaper than np.cross for 3-vectors."""
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
+    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 def _rotation_from_quaternion(q) -> np.ndarray:
@@ -325,6 +322,12 @@ class HumanPartner(LeafSystem):
         if hands.shape != (2, 3) or not np.isfinite(hands).all():
             raise ValueError(f"hand_points_B: expected a finite (2, 3) array, got {hands.shape}")
         self._hands_B = hands
+        self._tremor_phase = np.asarray(self._subject.tremor_phase, dtype=float)
+        self._tremor_rate = 2.0 * np.pi * self._subject.tremor_frequency  # rad/s
+        # The plan at the last (φ, dφ/dt) and the box rotation of the last quaternion asked for:
+        # the update and the force of one step ask for the same ones.
+        self._last_reference: tuple = (None, None)
+        self._last_box_rotation: tuple = (None, None)
         self._lift = np.array([0.0, 0.0, self._subject.weight_share * self._mass * GRAVITY])
         self._task = task
         self._start = as_scalar(start_time, "start_time", low=0.0)
@@ -380,18 +383,34 @@ class HumanPartner(LeafSystem):
         """The planned box pose now (with the phase held since the last update) and its velocity
         [ω; v] in the world (rad/s, m/s), before correction and tremor."""
         x = context.get_discrete_state(self._x).get_value()
-        return self._reference(x[0], x[1])
+        X, V = self._reference(x[0], x[1])
+        return X, V.copy()
 
     def correction(self, context: Context) -> np.ndarray:
         """[c_R; c_p]: the visual correction of the hands' equilibrium (rad, m, world)."""
         return context.get_discrete_state(self._x).get_value()[self._correction].copy()
 
     def _reference(self, phase, rate):
+        """(X, V) of the plan at phase φ moving at dφ/dt = rate; V is shared, not to be changed."""
+        key = (phase, rate, math.copysign(1.0, phase), math.copysign(1.0, rate))  # ±0 apart
+        last, value = self._last_reference
+        if key == last:
+            return value
         s, ds = min_jerk(phase)
         X = self._task.reference(s)
         s_dot = ds * rate
         V = np.concatenate([[0.0, 0.0, self._task.yaw * s_dot], self._task.translation * s_dot])
+        self._last_reference = (key, (X, V))
         return X, V
+
+    def _box_rotation(self, q) -> np.ndarray:
+        """R_WB of the box quaternion q (wxyz); shared, not to be changed."""
+        key = np.asarray(q, dtype=float).tobytes()
+        last, R = self._last_box_rotation
+        if key != last:
+            R = _rotation_from_quaternion(q)
+            self._last_box_rotation = (key, R)
+        return R
 
     def _equilibrium(self, x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(R, p, V = [ω; v]) of the hands' equilibrium: the plan moved by the visual correction,
@@ -405,11 +424,11 @@ class HumanPartner(LeafSystem):
     def grasp_wrench(self, t: float, box_state: np.ndarray, x: np.ndarray) -> np.ndarray:
         """[τ; f] on the box at its origin, in the world (N·m, N), for this system's discrete state
         x: springs and dampers to the equilibrium, feed-forward, motor noise."""
-        R_WB = _rotation_from_quaternion(box_state[:4])
+        R_WB = self._box_rotation(box_state[:4])
         p_WB, w_WB, v_WB = box_state[4:7], box_state[7:10], box_state[10:13]
         R_ref, p_ref, V_ref = self._equilibrium(x)
         sub = self._subject
-        tremor = sub.tremor_amplitude * np.sin(2.0 * np.pi * sub.tremor_frequency * t + np.asarray(sub.tremor_phase))
+        tremor = sub.tremor_amplitude * np.sin(self._tremor_rate * t + self._tremor_phase)
         # Both hands at once: rows are hands; r from the box origin to each hand (world).
         r = self._hands_B @ R_WB.T
         r_ref = self._hands_B @ R_ref.T
@@ -439,7 +458,7 @@ class HumanPartner(LeafSystem):
         if t >= self._start and x[0] < 1.0:
             rate = phase_rate(x[self._lags][-1], sub.duration, sub.comfort_lag, sub.stop_lag)
         # What the person sees now: the box's pose error from the plan [e_R; e_p] (world).
-        R_WB = _rotation_from_quaternion(box[:4])  # pyright: ignore[reportIndexIssue]
+        R_WB = self._box_rotation(box[:4])  # pyright: ignore[reportIndexIssue]
         seen = np.concatenate([rotation_vector(X_ref.rotation().matrix() @ R_WB.T), X_ref.translation() - box[4:7]])  # pyright: ignore[reportIndexIssue]
         # The correction integrates the error seen a visual delay ago (the oldest sample).
         x[self._seen] = np.concatenate([seen, x[self._seen][:-6]])
