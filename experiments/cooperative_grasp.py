@@ -205,7 +205,11 @@ def run_protocol(
         scenario=scenario_to_dict(scenario),
         seed=scenario.seed,
     )
-    tasks = [Task(s.name, (s, scenario.timeout_factor)) for s in specs]
+    # A trial simulates about its settling time and the person's planned duration.
+    tasks = [
+        Task(s.name, (s, scenario.timeout_factor), cost=s.station.start_time + s.station.subject.duration)
+        for s in specs
+    ]
     run_sweep(trial_job, tasks, store, settings, desc="cooperative-grasp trials", unit="trial")
     return [(s, _trial_metrics(store.read(s.name))) for s in specs]
 

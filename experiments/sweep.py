@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import math
 import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -42,15 +43,21 @@ class ResumeMismatch(ValueError):
 class Task:
     """One unit of a sweep: `function(*args)` run somewhere, its result saved as chunk `key`.
 
-    `weight` is what the task adds to the progress bar (e.g. the collisions it runs)."""
+    `weight` is what the task adds to the progress bar (e.g. the collisions it runs). `cost` is
+    how long the task is expected to run, in any unit shared by the sweep's tasks (e.g. seconds
+    simulated): the tasks are started longest first, so that a long one does not run alone at the
+    end while the other workers idle. It orders the work only; the results do not depend on it."""
 
     key: str
     args: tuple
     weight: int = 1
+    cost: float = 1.0
 
     def __post_init__(self):
         if not isinstance(self.key, str) or not _KEY.match(self.key):
             raise ValueError(f"key: expected letters, digits and ._- only, got {self.key!r}")
+        if not (isinstance(self.cost, (int, float)) and math.isfinite(self.cost) and self.cost >= 0.0):
+            raise ValueError(f"cost: expected a finite number >= 0, got {self.cost!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,17 +76,23 @@ class SweepSettings:
         jobs: local worker processes (1: in this process).
         cluster: a Dask scheduler address (`tcp://host:port`); None runs locally.
         progress: show progress bars.
+        progress_position: the terminal line of this sweep's bar (0: the current one), for runs
+            whose sweeps show their bars at the same time (`contactkit reproduce all`).
     """
 
     jobs: int = 2
     cluster: str | None = None
     progress: bool = True
+    progress_position: int = 0
 
     def __post_init__(self):
         if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or self.jobs < 1:
             raise ValueError(f"jobs: expected an integer >= 1, got {self.jobs!r}")
         if self.cluster is not None and not re.match(r"^[a-z]+://\S+$", self.cluster):
             raise ValueError(f"cluster: expected a Dask scheduler address like tcp://host:8786, got {self.cluster!r}")
+        position = self.progress_position
+        if isinstance(position, bool) or not isinstance(position, int) or position < 0:
+            raise ValueError(f"progress_position: expected an integer >= 0, got {position!r}")
 
 
 def run_identity(scenario: dict) -> dict:
@@ -186,9 +199,11 @@ def run_sweep(
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
         raise ValueError("tasks: keys must be unique")
-    pending = [t for t in tasks if not store.done(t.key)]
+    # Longest first (a stable sort: tasks of equal cost keep their order).
+    pending = sorted((t for t in tasks if not store.done(t.key)), key=lambda t: -t.cost)
     total = sum(t.weight for t in tasks)
-    with tqdm(total=total, desc=desc, unit=unit, disable=not settings.progress) as bar:
+    position = settings.progress_position or None
+    with tqdm(total=total, desc=desc, unit=unit, disable=not settings.progress, position=position) as bar:
         bar.update(total - sum(t.weight for t in pending))
         if not pending:
             return

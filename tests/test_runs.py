@@ -18,7 +18,7 @@ from contactkit.experiments.finger_demos import DEMO_CHUNK, DEMO_VERSION, run_fi
 from contactkit.experiments.mode_detection import ModeDetectionScenario
 from contactkit.experiments.mode_protocol import collect
 from contactkit.experiments.run_folder import RunFolder, RunFolderError
-from contactkit.experiments.sweep import Chunk, ChunkStore, ResumeMismatch, SweepSettings, Task
+from contactkit.experiments.sweep import Chunk, ChunkStore, ResumeMismatch, SweepSettings, Task, run_sweep
 from contactkit.models import shadow_finger as sf
 from contactkit.systems.finger_station import FingerStationScenario
 
@@ -204,6 +204,9 @@ def test_a_chunk_tells_its_scenario_seed_and_version(tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))
     with pytest.raises(ValueError, match="key: expected letters"):
         Task("a/b", ())
+    for cost in (-1.0, float("nan"), "long"):
+        with pytest.raises(ValueError, match="cost: expected a finite number >= 0"):
+            Task("a", (), cost=cost)
 
 
 def test_sweep_settings_are_checked():
@@ -211,6 +214,27 @@ def test_sweep_settings_are_checked():
         SweepSettings(jobs=0)
     with pytest.raises(ValueError, match="cluster: expected a Dask scheduler address"):
         SweepSettings(cluster="localhost")
+    with pytest.raises(ValueError, match="progress_position: expected an integer >= 0, got -1"):
+        SweepSettings(progress_position=-1)
+
+
+_STARTED = []
+
+
+def _record_start(key: str) -> Chunk:
+    _STARTED.append(key)
+    return Chunk({"key": np.array(key)})
+
+
+def test_a_sweep_starts_its_longest_tasks_first_and_saves_every_result(tmp_path):
+    costs = {"a": 1.0, "b": 3.0, "c": 1.0, "d": 2.0, "e": 0.0}
+    store = ChunkStore(tmp_path, schema="started", version=1, scenario={}, seed=0)
+    store.write("d", Chunk({"key": np.array("d")}))  # done already: not run again
+    _STARTED.clear()
+    tasks = [Task(key, (key,), cost=cost) for key, cost in costs.items()]
+    run_sweep(_record_start, tasks, store, SweepSettings(jobs=1, progress=False), desc="started")
+    assert _STARTED == ["b", "a", "c", "e"]  # by cost, ties in their order
+    assert all(str(store.read(key).arrays["key"]) == key for key in costs)
 
 
 def _folder(path, seed=1, resume=False, scenario=None):
