@@ -15,11 +15,8 @@ Only the standard library is imported to build the parser, so `contactkit --help
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import importlib
-import os
-import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -316,7 +313,7 @@ class ReproductionFailed(Exception):
 
 
 # How long a reproduction's process may take to end its workers when the run is stopped (s).
-_END_TIMEOUT = 120.0
+_END_TIMEOUT = 60.0
 
 
 def _run_concurrently(groups: dict[str, list[_Plan]], args) -> None:
@@ -328,8 +325,6 @@ def _run_concurrently(groups: dict[str, list[_Plan]], args) -> None:
     process runs the same `run` on the same scenario); the folders stay this process's (opened
     and locked by it, closed with each run's status). If one fails, the others are stopped and
     the command fails; stopped by a signal, every process ends its workers and temporary files.
-    The processes are spawned: as in any multiprocessing program, a script that calls `main`
-    must do so under `if __name__ == "__main__":` (the console script does).
     """
     import multiprocessing
     from multiprocessing.connection import wait
@@ -384,9 +379,6 @@ def _run_concurrently(groups: dict[str, list[_Plan]], args) -> None:
             if process.is_alive():
                 process.kill()
                 process.join()
-            if process.exitcode is not None and process.exitcode < 0:  # ended by a signal, not by itself
-                with contextlib.suppress(ProcessLookupError, PermissionError):
-                    os.killpg(process.pid, signal.SIGKILL)  # the workers it could not end
             receiver.close()
 
 
@@ -396,17 +388,13 @@ def _run_in_process(module_name: str, scenario, path: Path, record: bool, settin
     import traceback
 
     from contactkit.experiments.cluster import disconnect_all
-    from contactkit.experiments.interruption import Interrupted, end_local_workers, interruptible
+    from contactkit.experiments.interruption import Interrupted, interruptible
     from contactkit.experiments.sweep import ResumeMismatch
 
-    os.setpgrp()  # its workers in its own process group: whatever happens to it, they can be ended
     status = 0
     try:
         with interruptible():
-            try:
-                importlib.import_module(module_name).run(scenario, path, record=record, settings=settings)
-            finally:
-                end_local_workers()  # now, while a signal still unwinds: none left for a late one to orphan
+            importlib.import_module(module_name).run(scenario, path, record=record, settings=settings)
     except Interrupted as err:
         status = err.exit_status
     except Exception as err:

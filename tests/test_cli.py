@@ -286,7 +286,7 @@ def test_a_signal_ends_reproduce_all_its_processes_and_temporary_files(tmp_path,
         time.sleep(0.05)
     assert run.poll() is None, "the run ended before the signal"
     run.send_signal(signum)
-    _, err = run.communicate(timeout=300)
+    _, err = run.communicate(timeout=120)
     assert run.returncode == status
     ours = [line for line in err.strip().splitlines() if "resource_tracker" not in line]
     assert ours[-1].startswith(f"contactkit: interrupted by {signal.Signals(signum).name}")
