@@ -6,8 +6,7 @@ and `headline(out_dir)`; its options here are shortcuts for scenario fields. Eve
 needs is checked before the first simulation (options, scenario, output folder, cluster): a
 mistake ends the command with one line, `contactkit: error: ...`, and status 2. An error inside a
 run is reported in one line too, with its traceback behind `--debug`. `contactkit reproduce all`
-runs every reproduction, which is what `make run` does: all at once, each in a process of its own,
-so that one's serial stages overlap the others' sweeps (`_run_concurrently`).
+runs every reproduction, which is what `make run` does.
 
 Only the standard library is imported to build the parser, so `contactkit --help` is quick.
 """
@@ -262,12 +261,23 @@ def _reproduce(args) -> int:
         except ValueError as err:  # ScenarioError, RunFolderError, ResumeMismatch, ClusterUnavailable, ...
             raise UsageError(str(err)) from err
         with interruptible():
-            if len(groups) > 1:
-                _run_concurrently(groups, args)
-            else:
-                for plan in plans:
-                    plan.module.run(plan.scenario, plan.folder.path, record=args.record, settings=plan.settings)
-                    _finished(plan, groups[plan.name])
+            for plan in plans:
+                out = plan.module.run(
+                    plan.scenario,
+                    plan.folder.path,
+                    record=args.record,
+                    settings=plan.settings,
+                )
+                plan.folder.close("finished")
+                group = groups[plan.name]
+                if len(group) > 1 and plan is group[-1]:
+                    from contactkit.experiments import over_seeds
+
+                    folders = [p.folder.path for p in group]
+                    over_seeds.combine(plan.name, folders, [p.scenario.seed for p in group])
+                    _print_outcome(group[0], folders[0])
+                elif len(group) == 1:
+                    _print_outcome(plan, Path(out))
         return 0
     except Interrupted as err:
         _close(opened, "interrupted")
@@ -286,126 +296,13 @@ def _reproduce(args) -> int:
             raise
         if args.debug:
             raise
-        error = str(err) if isinstance(err, ReproductionFailed) else f"{type(err).__name__}: {err}"
-        print(f"{PROG}: internal error: {error} (rerun with --debug for the traceback)", file=sys.stderr)
+        print(
+            f"{PROG}: internal error: {type(err).__name__}: {err} (rerun with --debug for the traceback)",
+            file=sys.stderr,
+        )
         return 1
     finally:
         disconnect_all()
-
-
-def _finished(plan: _Plan, group: list[_Plan]) -> None:
-    """Closes a finished run's folder and prints its outcome; the last of several seeds combines
-    them and prints theirs."""
-    plan.folder.close("finished")
-    if len(group) > 1 and plan is group[-1]:
-        from contactkit.experiments import over_seeds
-
-        folders = [p.folder.path for p in group]
-        over_seeds.combine(plan.name, folders, [p.scenario.seed for p in group])
-        _print_outcome(group[0], folders[0])
-    elif len(group) == 1:
-        _print_outcome(plan, plan.folder.path)
-
-
-class ReproductionFailed(Exception):
-    """A reproduction run by `_run_concurrently` ended with an error (its one line, or with
-    --debug its traceback, is the message)."""
-
-
-# How long a reproduction's process may take to end its workers when the run is stopped (s).
-_END_TIMEOUT = 60.0
-
-
-def _run_concurrently(groups: dict[str, list[_Plan]], args) -> None:
-    """Runs several reproductions at the same time, each in a process of its own (its runs, one
-    per seed, one after the other), so that one's serial stages (training, reports, figures,
-    imports, pool start-up) overlap the others' sweeps instead of leaving cores idle.
-
-    Results are those of running them one by one (every task is seeded by its key, and each
-    process runs the same `run` on the same scenario); the folders stay this process's (opened
-    and locked by it, closed with each run's status). If one fails, the others are stopped and
-    the command fails; stopped by a signal, every process ends its workers and temporary files.
-    """
-    import multiprocessing
-    from multiprocessing.connection import wait
-
-    from contactkit.experiments.sweep import ResumeMismatch
-
-    context = multiprocessing.get_context("spawn")  # a fresh interpreter: no forked threads or Drake state
-    queued = {name: list(group) for name, group in groups.items()}
-    lines = {name: k for k, name in enumerate(groups)}
-    running: dict[Any, tuple[Any, _Plan, Any]] = {}
-
-    def start(name: str) -> None:
-        plan = queued[name].pop(0)
-        settings = dataclasses.replace(plan.settings, progress_position=lines[name])
-        receiver, sender = context.Pipe(duplex=False)
-        process = context.Process(
-            target=_run_in_process,
-            args=(plan.module.__name__, plan.scenario, plan.folder.path, args.record, settings, args.debug, sender),
-            name=f"{PROG} {plan.name}",
-        )
-        process.start()
-        sender.close()
-        running[process.sentinel] = (process, plan, receiver)
-
-    try:
-        for name in queued:
-            start(name)
-        while running:
-            for sentinel in wait(list(running)):
-                process, plan, receiver = running.pop(sentinel)
-                process.join()
-                try:
-                    outcome = receiver.recv()  # what went wrong; nothing (EOF) when it finished
-                except EOFError:
-                    outcome = None
-                receiver.close()
-                if outcome is not None:
-                    kind, message = outcome
-                    if kind == "mismatch":
-                        raise ResumeMismatch(message)
-                    raise ReproductionFailed(f"{plan.name}: {message}")
-                if process.exitcode != 0:
-                    raise ReproductionFailed(f"{plan.name}: its process ended with status {process.exitcode}")
-                _finished(plan, groups[plan.name])
-                if queued[plan.name]:
-                    start(plan.name)
-    finally:
-        for process, _, _ in running.values():
-            process.terminate()  # SIGTERM: the run ends its workers and temporary files (`interruptible`)
-        for process, _, receiver in running.values():
-            process.join(_END_TIMEOUT)
-            if process.is_alive():
-                process.kill()
-                process.join()
-            receiver.close()
-
-
-def _run_in_process(module_name: str, scenario, path: Path, record: bool, settings, debug: bool, report) -> None:
-    """One run of `_run_concurrently`, in its own process: exits 0 when it finished, with the
-    signal's status when stopped, else 1 after sending ("mismatch" or "error", message)."""
-    import traceback
-
-    from contactkit.experiments.cluster import disconnect_all
-    from contactkit.experiments.interruption import Interrupted, interruptible
-    from contactkit.experiments.sweep import ResumeMismatch
-
-    status = 0
-    try:
-        with interruptible():
-            importlib.import_module(module_name).run(scenario, path, record=record, settings=settings)
-    except Interrupted as err:
-        status = err.exit_status
-    except Exception as err:
-        kind = "mismatch" if isinstance(err, ResumeMismatch) else "error"
-        message = traceback.format_exc() if debug and kind == "error" else f"{type(err).__name__}: {err}"
-        report.send((kind, message))
-        status = 1
-    finally:
-        disconnect_all()
-        report.close()
-    sys.exit(status)
 
 
 def _close(plans: list[_Plan], status: str) -> None:

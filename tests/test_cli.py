@@ -2,7 +2,6 @@
 --debug, `reproduce all` refusing what it cannot forward, a quick --help, the headline at the end,
 resumption, and a clean end on SIGTERM and SIGINT."""
 
-import importlib
 import json
 import os
 import signal
@@ -15,9 +14,8 @@ from pathlib import Path
 import numpy as np
 import psutil
 import pytest
-from tiny_scenarios import TINY_COOPERATIVE_GRASP, TINY_MODE_DETECTION
+from tiny_scenarios import TINY_MODE_DETECTION
 
-from contactkit.experiments import cli, cooperative_grasp, mode_detection
 from contactkit.experiments.cli import main
 from contactkit.experiments.mode_dataset import load_mode_samples
 from contactkit.experiments.run_folder import RunFolder
@@ -204,96 +202,3 @@ def test_a_signal_ends_the_run_its_workers_and_its_temporary_files(tmp_path, sig
     assert not list(tmp_path.rglob("*.tmp"))
     manifest = json.loads((tmp_path / "mode_detection" / "run.json").read_text())
     assert manifest["status"] == "interrupted"
-
-
-def _tiny_all(monkeypatch, tmp_path) -> None:
-    """`reproduce all` of the tiny cooperative-grasp and mode-detection scenarios."""
-    monkeypatch.delitem(cli.REPRODUCTIONS, "finger-contact")
-    coop = tmp_path / "tiny_cooperative_grasp.yaml"
-    coop.write_text(TINY_COOPERATIVE_GRASP)
-    monkeypatch.setattr(cooperative_grasp, "SCENARIO_FILE", coop)
-    monkeypatch.setattr(mode_detection, "SCENARIO_FILE", _tiny_scenario_file(tmp_path))
-
-
-def _results(folder: Path) -> dict:
-    """Every array a run wrote (chunks and datasets) and its metrics.json without wall times."""
-    arrays = {}
-    for path in sorted(folder.rglob("*.npz")):
-        with np.load(path) as data:
-            arrays.update({f"{path.relative_to(folder)}:{k}": data[k] for k in data.files})
-    metrics = json.loads((folder / "metrics.json").read_text())
-    metrics.pop("collection_wall_time", None)
-    return {"arrays": arrays, "metrics": metrics}
-
-
-@pytest.mark.slow
-def test_reproduce_all_runs_the_reproductions_at_once_with_their_one_by_one_results(tmp_path, monkeypatch, capsys):
-    _tiny_all(monkeypatch, tmp_path)
-    assert main(["reproduce", "all", "--out", str(tmp_path / "all"), "--no-progress"]) == 0
-    out = capsys.readouterr().out
-    assert "paper 001" in out and "paper 002" in out
-    for name, spec in cli.REPRODUCTIONS.items():
-        alone = tmp_path / "alone" / name
-        assert main(["reproduce", name, "--out", str(alone), "--no-progress"]) == 0
-        folder = importlib.import_module(spec.module).FOLDER
-        together, one = _results(tmp_path / "all" / folder), _results(alone / folder)
-        assert together["metrics"] == one["metrics"]
-        assert together["arrays"].keys() == one["arrays"].keys()
-        assert all(np.array_equal(a, one["arrays"][k]) for k, a in together["arrays"].items())
-        assert json.loads((tmp_path / "all" / folder / "run.json").read_text())["status"] == "finished"
-
-
-@pytest.mark.slow
-def test_reproduce_all_reports_a_failed_reproduction_in_one_line_and_stops_the_others(tmp_path, monkeypatch, capsys):
-    _tiny_all(monkeypatch, tmp_path)
-    # Too few episodes for the training quota: mode detection fails after its collection.
-    failing = tmp_path / "failing.yaml"
-    text = TINY_MODE_DETECTION.replace("batch_episodes: 4", "batch_episodes: 1").replace(
-        "job_episodes: 2", "job_episodes: 1"
-    )
-    failing.write_text(text + "max_episodes: 1\n")
-    monkeypatch.setattr(mode_detection, "SCENARIO_FILE", failing)
-    assert main(["reproduce", "all", "--out", str(tmp_path), "--no-progress"]) == 1
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("contactkit: internal error: mode-detection: RuntimeError: collect:"), err
-    assert len(err.splitlines()) == 1
-    for folder in ("mode_detection", "cooperative_grasp"):
-        assert json.loads((tmp_path / folder / "run.json").read_text())["status"] in ("failed", "finished")
-    assert json.loads((tmp_path / "mode_detection" / "run.json").read_text())["status"] == "failed"
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_a_signal_ends_reproduce_all_its_processes_and_temporary_files(tmp_path, signum, status):
-    marker = uuid.uuid4().hex
-    env = {**os.environ, "CONTACTKIT_TEST_RUN": marker}
-    coop = tmp_path / "tiny_cooperative_grasp.yaml"
-    coop.write_text(TINY_COOPERATIVE_GRASP)
-    mode = _tiny_scenario_file(tmp_path, job_episodes=1)  # a first chunk after one episode
-    out = tmp_path / "out"
-    script = (
-        "import sys\n"
-        "from contactkit.experiments import cli, cooperative_grasp, mode_detection\n"
-        "del cli.REPRODUCTIONS['finger-contact']\n"
-        f"cooperative_grasp.SCENARIO_FILE = {str(coop)!r}\n"
-        f"mode_detection.SCENARIO_FILE = {str(mode)!r}\n"
-        f"sys.exit(cli.main(['reproduce', 'all', '--out', {str(out)!r}]))\n"
-    )
-    run = subprocess.Popen([sys.executable, "-c", script], env=env, stderr=subprocess.PIPE, text=True)
-    chunks = out / "mode_detection" / "chunks"
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and not list(chunks.glob("*.npz")) and run.poll() is None:
-        time.sleep(0.05)
-    assert run.poll() is None, "the run ended before the signal"
-    run.send_signal(signum)
-    _, err = run.communicate(timeout=120)
-    assert run.returncode == status
-    ours = [line for line in err.strip().splitlines() if "resource_tracker" not in line]
-    assert ours[-1].startswith(f"contactkit: interrupted by {signal.Signals(signum).name}")
-    deadline = time.monotonic() + 10
-    while _processes_marked(marker) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert _processes_marked(marker) == []
-    assert not list(out.rglob("*.tmp"))
-    assert json.loads((out / "mode_detection" / "run.json").read_text())["status"] == "interrupted"
-    assert json.loads((out / "cooperative_grasp" / "run.json").read_text())["status"] in ("interrupted", "finished")

@@ -12,12 +12,3 @@ supervisor_episodes: 4
 episode_time: 8.0
 jobs: 2
 """
-
-# A cooperative-grasp run of one pick-and-place subject with a 3 s plan, SP and EP (two trials).
-TINY_COOPERATIVE_GRASP = """
-seed: 0
-experiments: [pick_and_place]
-subjects: 1
-volunteers: {mean: {duration: 3.0}}
-jobs: 2
-"""
