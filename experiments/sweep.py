@@ -76,23 +76,17 @@ class SweepSettings:
         jobs: local worker processes (1: in this process).
         cluster: a Dask scheduler address (`tcp://host:port`); None runs locally.
         progress: show progress bars.
-        progress_position: the terminal line of this sweep's bar (0: the current one), for runs
-            whose sweeps show their bars at the same time (`contactkit reproduce all`).
     """
 
     jobs: int = 2
     cluster: str | None = None
     progress: bool = True
-    progress_position: int = 0
 
     def __post_init__(self):
         if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or self.jobs < 1:
             raise ValueError(f"jobs: expected an integer >= 1, got {self.jobs!r}")
         if self.cluster is not None and not re.match(r"^[a-z]+://\S+$", self.cluster):
             raise ValueError(f"cluster: expected a Dask scheduler address like tcp://host:8786, got {self.cluster!r}")
-        position = self.progress_position
-        if isinstance(position, bool) or not isinstance(position, int) or position < 0:
-            raise ValueError(f"progress_position: expected an integer >= 0, got {position!r}")
 
 
 def run_identity(scenario: dict) -> dict:
@@ -202,8 +196,7 @@ def run_sweep(
     # Longest first (a stable sort: tasks of equal cost keep their order).
     pending = sorted((t for t in tasks if not store.done(t.key)), key=lambda t: -t.cost)
     total = sum(t.weight for t in tasks)
-    position = settings.progress_position or None
-    with tqdm(total=total, desc=desc, unit=unit, disable=not settings.progress, position=position) as bar:
+    with tqdm(total=total, desc=desc, unit=unit, disable=not settings.progress) as bar:
         bar.update(total - sum(t.weight for t in pending))
         if not pending:
             return

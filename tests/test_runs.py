@@ -214,8 +214,6 @@ def test_sweep_settings_are_checked():
         SweepSettings(jobs=0)
     with pytest.raises(ValueError, match="cluster: expected a Dask scheduler address"):
         SweepSettings(cluster="localhost")
-    with pytest.raises(ValueError, match="progress_position: expected an integer >= 0, got -1"):
-        SweepSettings(progress_position=-1)
 
 
 _STARTED = []
