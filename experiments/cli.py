@@ -195,7 +195,7 @@ def _plan(name: str, args, seed: int | None = None, path: Path | None = None) ->
 
     `seed` overrides the scenario's seed (and --seed); `path` the run's folder (OUT/<folder>).
     """
-    from contactkit.common.scenario import load_scenario, scenario_to_dict
+    from contactkit.common.scenario import load_scenario
     from contactkit.experiments.run_folder import RunFolder
     from contactkit.experiments.sweep import SweepSettings
 
@@ -217,12 +217,8 @@ def _plan(name: str, args, seed: int | None = None, path: Path | None = None) ->
     except (ValueError, TypeError) as err:
         raise UsageError(f"{name} scenario: {err}") from err
     settings = SweepSettings(jobs=scenario.jobs, cluster=args.cluster, progress=not args.no_progress)
-    folder = RunFolder(
-        path or Path(args.out) / module.FOLDER,
-        scenario=scenario_to_dict(scenario),
-        seed=scenario.seed,
-        chunk_versions=module.CHUNK_VERSIONS,
-        resume=args.resume,
+    folder = RunFolder.of_scenario(
+        path or Path(args.out) / module.FOLDER, scenario, module.CHUNK_VERSIONS, resume=args.resume
     )
     return _Plan(name, module, scenario, settings, folder)
 

@@ -21,7 +21,6 @@ import numpy as np
 
 from contactkit.common.files import write_json_atomic, write_text_atomic
 from contactkit.common.random import derived_seed
-from contactkit.common.scenario import scenario_to_dict
 from contactkit.common.validation import as_index, as_scalar, check_choice
 from contactkit.experiments.cooperative_report import (
     AXES,
@@ -33,7 +32,8 @@ from contactkit.experiments.cooperative_report import (
     write_report,
 )
 from contactkit.experiments.cooperative_trial import PlateKinematics, run_trial, trial_metrics
-from contactkit.experiments.sweep import Chunk, ChunkStore, SweepSettings, Task, run_sweep
+from contactkit.experiments.run_folder import scenario_chunks, start_run
+from contactkit.experiments.sweep import Chunk, SweepSettings, Task, run_sweep
 from contactkit.systems.cooperative_station import CooperativeStationScenario
 from contactkit.systems.human_partner import SubjectParameters, SubjectPopulation, draw_subject
 
@@ -198,13 +198,7 @@ def run_protocol(
     `out_dir/trials/<name>.npz` (reusing those there); returns (spec, metrics)."""
     specs = trial_specs(scenario) if specs is None else specs
     settings = settings or SweepSettings(jobs=scenario.jobs)
-    store = ChunkStore(
-        Path(out_dir) / "trials",
-        schema=TRIAL_SCHEMA,
-        version=TRIAL_VERSION,
-        scenario=scenario_to_dict(scenario),
-        seed=scenario.seed,
-    )
+    store = scenario_chunks(Path(out_dir) / "trials", scenario, schema=TRIAL_SCHEMA, version=TRIAL_VERSION)
     tasks = [Task(s.name, (s, scenario.timeout_factor)) for s in specs]
     run_sweep(trial_job, tasks, store, settings, desc="cooperative-grasp trials", unit="trial")
     return [(s, _trial_metrics(store.read(s.name))) for s in specs]
@@ -282,10 +276,7 @@ def run(
 ) -> Path:
     """Runs the reproduction into `out_dir` (reusing the trial files there); returns it. Each
     method's first pick-and-place trial is recorded in Meshcat (`record`)."""
-    check(scenario)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
+    out_dir, settings, start = start_run(scenario, out_dir, settings, check)
     specs = trial_specs(scenario)
     results = run_protocol(scenario, out_dir, specs, settings)
     summary = summarize(results)

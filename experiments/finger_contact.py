@@ -41,7 +41,8 @@ from contactkit.experiments.finger_methods import METHODS, MethodContext, train_
 from contactkit.experiments.finger_protocol import CollisionProtocol, CollisionTrial, FingerCollisionRunner
 from contactkit.experiments.force_gauge import ForceGaugeProtocol, run_force_gauge
 from contactkit.experiments.paper000_tables import TABLE_6
-from contactkit.experiments.sweep import Chunk, ChunkStore, ResumeMismatch, SweepSettings, Task, run_sweep
+from contactkit.experiments.run_folder import scenario_chunks, start_run
+from contactkit.experiments.sweep import Chunk, ResumeMismatch, SweepSettings, Task, run_sweep
 from contactkit.models import shadow_finger
 from contactkit.systems.finger_station import FingerStationScenario
 from contactkit.systems.shadow_finger_chain import shadow_finger_chain, shadow_finger_model_based
@@ -146,14 +147,7 @@ def run_collisions(
     chunks there) and returns the records in the order of `trials`; the result depends neither
     on the split nor on where the jobs ran."""
     settings = settings or SweepSettings(jobs=scenario.jobs)
-    store = ChunkStore(
-        folder,
-        schema=COLLISIONS_CHUNK,
-        version=VERSION,
-        scenario=scenario_to_dict(scenario),
-        seed=scenario.seed,
-        fields=FIELDS,
-    )
+    store = scenario_chunks(folder, scenario, schema=COLLISIONS_CHUNK, version=VERSION, fields=FIELDS)
     tasks = [
         Task(f"collisions_{i:05d}", (scenario.station, scenario.protocol, trials[i : i + scenario.chunk]), weight=n)
         for i in range(0, len(trials), scenario.chunk)
@@ -203,12 +197,8 @@ def run(
     """Runs the reproduction into `out_dir` (reusing the chunks already there); returns it."""
     from contactkit.experiments.finger_report import write_report  # matplotlib only when reporting
 
-    check(scenario)
+    out, settings, started = start_run(scenario, out_dir, settings, check)
     scenario.station.seed = scenario.seed
-    settings = settings or SweepSettings(jobs=scenario.jobs)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
     geometry = shadow_finger_chain()
     locations = design_contact_locations(geometry, shadow_finger.EXPLORATORY_POSTURE, scenario.locations_per_link)
     bins = design_bins(geometry, locations)

@@ -293,13 +293,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
         if getattr(args, name) is not None:
             setattr(scenario, name, getattr(args, name))
     settings = SweepSettings(jobs=scenario.jobs, cluster=args.cluster)
-    folder = RunFolder(
-        Path(args.out) / FOLDER,
-        scenario=scenario_to_dict(scenario),
-        seed=scenario.seed,
-        chunk_versions=CHUNK_VERSIONS,
-        resume=args.resume,
-    )
+    folder = RunFolder.of_scenario(Path(args.out) / FOLDER, scenario, CHUNK_VERSIONS, resume=args.resume)
     try:
         with folder, interruptible():
             out = run(scenario, args.out, record=args.record, settings=settings)

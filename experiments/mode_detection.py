@@ -29,6 +29,7 @@ from contactkit.experiments.mode_protocol import (
     supervisor_trial,
     task_quotas,
 )
+from contactkit.experiments.run_folder import start_run
 from contactkit.experiments.sweep import SweepSettings
 from contactkit.systems.mode_labeller import MODES, LabelRules
 from contactkit.systems.mode_oracle import OracleThresholds
@@ -195,11 +196,7 @@ def run(
     from contactkit.experiments.mode_evaluation import evaluate
     from contactkit.experiments.mode_report import PAPER, importance_figure, regions_figure, report_markdown
 
-    check(scenario)
-    settings = settings or SweepSettings(jobs=scenario.jobs)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
+    out, settings, start = start_run(scenario, out_dir, settings, check)
     collection = collect(scenario, out / "chunks", settings)
     wall = time.perf_counter() - start
     arrays, stats = collection.arrays(), collection.stats

@@ -18,10 +18,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from contactkit.common.scenario import scenario_to_dict
 from contactkit.common.validation import as_scalar
 from contactkit.estimators.mode_features import BASELINE_NAMES, FEATURE_NAMES
 from contactkit.experiments.mode_episode import episode_key, worker_runner
+from contactkit.experiments.run_folder import scenario_chunks
 from contactkit.experiments.sweep import Chunk, ChunkStore, SweepSettings, Task, run_sweep
 from contactkit.systems.mode_labeller import MODES
 
@@ -172,13 +172,7 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
     already there). A task stopped by the budget keeps what it found: its stats say per mode
     how many points it lacks ("shortfall"), so a long run ends in a result that says so."""
     settings = settings or SweepSettings(jobs=scenario.jobs)
-    store = ChunkStore(
-        folder,
-        schema=EPISODES_SCHEMA,
-        version=EPISODES_VERSION,
-        scenario=scenario_to_dict(scenario),
-        seed=scenario.seed,
-    )
+    store = scenario_chunks(folder, scenario, schema=EPISODES_SCHEMA, version=EPISODES_VERSION)
     tasks = task_quotas(scenario, scenario.fraction)
     state = {
         (v, o): {"need": dict(q), "next": 0, "sim_time": 0.0, "ended": {}, "detected": {m: 0 for m in MODES}}
@@ -254,13 +248,7 @@ def supervisor_trial(
     scenario, model: Any, model_tag: str, episodes: int, folder: Path, settings: SweepSettings
 ) -> dict:
     """Replays the same test episodes (same seeds) with and without the supervisor; counts drops."""
-    store = ChunkStore(
-        folder,
-        schema=SUPERVISED_SCHEMA,
-        version=SUPERVISED_VERSION,
-        scenario=scenario_to_dict(scenario),
-        seed=scenario.seed,
-    )
+    store = scenario_chunks(folder, scenario, schema=SUPERVISED_SCHEMA, version=SUPERVISED_VERSION)
     pairs = [tuple(p) for p in scenario.test_pairs]
     jobs = [(v, o, SUPERVISOR_FIRST_EPISODE + e) for e in range(episodes) for v, o in pairs][:episodes]
     tasks = [Task(f"supervised_{v}_{o}_{e}", (scenario, model, model_tag, v, o, e)) for v, o, e in jobs]

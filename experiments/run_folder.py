@@ -4,6 +4,10 @@ A run owns `<out>/<reproduction>/`: it takes the folder's lock (a second run int
 removes the previous run's files unless it resumes, and writes `run.json` (command line,
 scenario, seed, versions, git commit, start and end, status) at the start and again at the end.
 A resumed run must have the scenario, seed and chunk versions of the run it continues.
+
+Every reproduction's `run` starts the same way (`start_run`: the scenario checked, the folder
+created and writable, the sweep settings, the clock) and keys its chunks by its scenario and seed
+(`scenario_chunks`); the command line holds the folder with `RunFolder.of_scenario`.
 """
 
 from __future__ import annotations
@@ -14,11 +18,15 @@ import os
 import shutil
 import subprocess
 import sys
+import time
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
+from typing import Any, NamedTuple
 
-from contactkit.common.files import write_json_atomic
-from contactkit.experiments.sweep import ResumeMismatch, run_identity
+from contactkit.common.files import FieldSpec, write_json_atomic
+from contactkit.common.scenario import scenario_to_dict
+from contactkit.experiments.sweep import ChunkStore, ResumeMismatch, SweepSettings, run_identity
 
 MANIFEST = "run.json"
 LOCK = ".lock"
@@ -30,6 +38,53 @@ class RunFolderError(ValueError):
 
 def _now() -> str:
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+
+
+def writable_folder(path: str | os.PathLike, name: str = "--out") -> Path:
+    """`path`, created if needed; refuses (naming the argument `name`) a folder that cannot be
+    created or written, before any work goes into it."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise RunFolderError(f"{name}: cannot create {path} ({err.strerror})") from err
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise RunFolderError(f"{name}: {path} is not writable")
+    return path
+
+
+class RunStart(NamedTuple):
+    """Where a reproduction's run writes, where its sweeps run, and when it started."""
+
+    out: Path
+    settings: SweepSettings
+    started: float  # time.perf_counter() at the start
+
+
+def start_run(
+    scenario: Any, out_dir: str | os.PathLike, settings: SweepSettings | None, check: Callable[[Any], None]
+) -> RunStart:
+    """The first steps of every reproduction's `run`: `check(scenario)` (refusing a scenario the run
+    could not finish), then `out_dir` created and writable (`writable_folder`), the sweeps on
+    `settings` or else on `scenario.jobs` local processes, and the clock started."""
+    check(scenario)
+    out = writable_folder(out_dir, "out_dir")
+    return RunStart(out, settings or SweepSettings(jobs=scenario.jobs), time.perf_counter())
+
+
+def scenario_chunks(
+    folder: str | os.PathLike, scenario: Any, *, schema: str, version: int, fields: dict[str, FieldSpec] | None = None
+) -> ChunkStore:
+    """The store of a run's chunks of one format in `folder`, keyed by the run's scenario (as plain
+    data) and its seed, so that a resumed run reads only chunks its own scenario made."""
+    return ChunkStore(
+        Path(folder),
+        schema=schema,
+        version=version,
+        scenario=scenario_to_dict(scenario),
+        seed=scenario.seed,
+        fields=fields,
+    )
 
 
 def software_versions() -> dict:
@@ -64,7 +119,14 @@ class RunFolder:
     """
 
     def __init__(
-        self, path, *, scenario: dict, seed: int, chunk_versions: dict, resume: bool = False, command=None
+        self,
+        path: str | os.PathLike,
+        *,
+        scenario: dict,
+        seed: int,
+        chunk_versions: dict,
+        resume: bool = False,
+        command: Sequence[str] | None = None,
     ) -> None:
         self.path = Path(path)
         self.resume = bool(resume)
@@ -82,16 +144,21 @@ class RunFolder:
         }
         self._lock = None
 
+    @classmethod
+    def of_scenario(
+        cls, path: str | os.PathLike, scenario: Any, chunk_versions: dict, *, resume: bool = False
+    ) -> RunFolder:
+        """The folder of a run of `scenario` (a scenario dataclass with a `seed`) that writes chunks
+        of `chunk_versions`."""
+        return cls(
+            path, scenario=scenario_to_dict(scenario), seed=scenario.seed, chunk_versions=chunk_versions, resume=resume
+        )
+
     def open(self) -> RunFolder:
         """Creates and locks the folder, checks a resumption, clears a fresh one, writes run.json."""
         from filelock import FileLock, Timeout
 
-        try:
-            self.path.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            raise RunFolderError(f"--out: cannot create {self.path} ({err.strerror})") from err
-        if not os.access(self.path, os.W_OK | os.X_OK):
-            raise RunFolderError(f"--out: {self.path} is not writable")
+        writable_folder(self.path)
         lock = FileLock(self.path / LOCK, timeout=0)
         try:
             lock.acquire()

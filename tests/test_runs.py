@@ -17,7 +17,7 @@ from contactkit.experiments.cluster import disconnect_all
 from contactkit.experiments.finger_demos import DEMO_CHUNK, DEMO_VERSION, run_finger_demos
 from contactkit.experiments.mode_detection import ModeDetectionScenario
 from contactkit.experiments.mode_protocol import collect
-from contactkit.experiments.run_folder import RunFolder, RunFolderError
+from contactkit.experiments.run_folder import RunFolder, RunFolderError, scenario_chunks, start_run
 from contactkit.experiments.sweep import Chunk, ChunkStore, ResumeMismatch, SweepSettings, Task
 from contactkit.models import shadow_finger as sf
 from contactkit.systems.finger_station import FingerStationScenario
@@ -253,3 +253,38 @@ def test_scenario_dict_is_what_a_chunk_compares(tmp_path):
     store.write("a", Chunk({"x": np.zeros(1)}))
     again = ChunkStore(tmp_path, schema="s", version=1, scenario=scenario_to_dict(_tiny_scenario()), seed=2020)
     assert again.done("a")
+
+
+def test_a_run_starts_checked_in_a_writable_folder(tmp_path):
+    scenario = _tiny_scenario(jobs=3)
+    checked = []
+    out, settings, started = start_run(scenario, tmp_path / "a" / "run", None, checked.append)
+    assert checked == [scenario] and out == tmp_path / "a" / "run" and out.is_dir()
+    assert settings == SweepSettings(jobs=3) and started <= time.perf_counter()
+    given = SweepSettings(jobs=1, progress=False)
+    assert start_run(scenario, out, given, checked.append).settings is given
+
+    # The scenario is checked before the folder is made.
+    def refuse(_):
+        raise ValueError("fraction: expected ...")
+
+    with pytest.raises(ValueError, match="fraction"):
+        start_run(scenario, tmp_path / "never", None, refuse)
+    assert not (tmp_path / "never").exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(RunFolderError, match="out_dir: cannot create"):
+        start_run(scenario, blocker / "run", None, checked.append)
+
+
+def test_a_runs_chunks_and_manifest_are_keyed_by_its_scenario_and_seed(tmp_path):
+    scenario = _tiny_scenario()
+    scenario_chunks(tmp_path, scenario, schema="s", version=1).write("a", Chunk({"x": np.zeros(1)}))
+    by_hand = ChunkStore(tmp_path, schema="s", version=1, scenario=scenario_to_dict(scenario), seed=scenario.seed)
+    assert by_hand.done("a")
+    with pytest.raises(ResumeMismatch, match="made with seed 2020, this run has seed 1"):
+        scenario_chunks(tmp_path, _tiny_scenario(seed=1), schema="s", version=1).read("a")
+    with RunFolder.of_scenario(tmp_path / "run", scenario, {"episodes": 1}):
+        manifest = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert manifest["seed"] == 2020 and manifest["chunk_versions"] == {"episodes": 1}
+    assert manifest["scenario"] == json.loads(json.dumps(by_hand.identity))
