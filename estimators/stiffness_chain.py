@@ -34,12 +34,15 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from contactkit.common.validation import as_index, as_positive_vector, as_scalar, as_vector
+from contactkit.common.validation import as_index, as_positive_vector, as_scalar, as_vector, check_range, finite_result
 from contactkit.estimators.chain import CompliantChain
 from contactkit.estimators.contact_estimate import ContactEstimate
 from contactkit.estimators.contact_estimator_system import ContactEstimatorSystem
 
 __all__ = ["ContactEstimate", "solve_contact", "StiffnessChainEstimator"]
+
+# The largest planar joint angle (rad) `solve_contact` takes: one turn.
+ONE_TURN = 2.0 * math.pi
 
 
 def _min_link(friction: bool) -> int:
@@ -166,8 +169,9 @@ def solve_contact(
     """Where on the chain a single external force acts, from the joint displacements alone.
 
     Args:
-        q: deflected planar joint angles (rad), joint order base to tip.
-        q0: rest planar joint angles (rad), same order: the springs' neutral posture.
+        q: deflected planar joint angles (rad), joint order base to tip, each within one turn
+            (|q_i| <= 2π: beyond it a value is a mistake, degrees for radians or a bad reading).
+        q0: rest planar joint angles (rad), same order and range: the springs' neutral posture.
         link_lengths: length of each link (m); joint i sits at the start of link i.
         stiffness: joint stiffness (N·m/rad), positive.
         link: the link in contact if known (the paper's setting, Section VIII), else None to try
@@ -190,13 +194,21 @@ def solve_contact(
     _check_enough_links(n, bool(friction))
     q = as_vector(q, "q", n)
     q0 = as_vector(q0, "q0", n)
+    check_range(q, "q", low=-ONE_TURN, high=ONE_TURN)
+    check_range(q0, "q0", low=-ONE_TURN, high=ONE_TURN)
     stiffness = as_positive_vector(stiffness, "stiffness", n)
     if link is not None:
         link = as_index(link, "link", _min_link(bool(friction)), n - 1)
     tolerance = as_scalar(displacement_tolerance, "displacement_tolerance", low=0.0)
     if np.all(q == q0):
         raise ValueError("q: equals q0; there is no joint displacement to explain")
-    return _solve(q, q0, link_lengths, stiffness, link, bool(friction), tolerance)
+    estimate = _solve(q, q0, link_lengths, stiffness, link, bool(friction), tolerance)
+    # Lengths and stiffnesses far apart (their squares weigh the fit) can overflow it: say so
+    # rather than return a NaN or inf residual. An indeterminate estimate has no point or force.
+    finite_result(estimate.residual, "link_lengths, stiffness", "the fit's residual")
+    if estimate.determinate:
+        finite_result(np.r_[estimate.point, estimate.force], "link_lengths, stiffness", "the contact")
+    return estimate
 
 
 def _check_enough_links(n: int, friction: bool) -> None:

@@ -36,6 +36,7 @@ from contactkit.controllers.precision_primitives import (
 )
 from contactkit.estimators import mode_features as mf
 from contactkit.estimators.rim_fit import fit_circle
+from contactkit.estimators.stiffness_chain import solve_contact
 from contactkit.estimators.stiffness_identification import fit_stiffness
 from contactkit.experiments.smoothness import sparc
 from contactkit.systems.ft_sensor import low_pass_gain
@@ -50,6 +51,7 @@ anything = st.floats(allow_nan=False, allow_infinity=False)  # the whole finite 
 positive = st.floats(min_value=0.0, exclude_min=True, allow_infinity=False)
 non_negative = st.floats(min_value=0.0, allow_infinity=False)
 unit_interval = st.floats(0.0, 1.0)
+within_a_turn = st.floats(-2.0 * math.pi, 2.0 * math.pi)  # joint angles (rad)
 
 
 def vectors(size, elements=anything):
@@ -237,6 +239,33 @@ def test_fit_stiffness(presses, min_displacement, k_min):
 @given(clouds(0, 6), st.one_of(st.none(), positive), vectors(2))
 def test_fit_circle(points, radius, ahead):
     finite_or_value_error(fit_circle, points, radius, None, ahead if radius is not None else None)
+
+
+@PROPERTY
+@given(
+    st.integers(2, 4).flatmap(
+        lambda n: st.tuples(
+            vectors(n, st.one_of(anything, within_a_turn)),
+            vectors(n, st.one_of(anything, within_a_turn)),
+            vectors(n, positive),
+            vectors(n, positive),
+        )
+    ),
+    st.one_of(st.none(), st.integers(1, 3)),
+    st.booleans(),
+    non_negative,
+)
+def test_solve_contact(chain, link, friction, tolerance):
+    q, q0, lengths, stiffness = chain
+    try:
+        e = solve_contact(q, q0, lengths, stiffness, link=link, friction=friction, displacement_tolerance=tolerance)
+    except ValueError as err:
+        assert str(err)
+        return
+    # Every estimate has a finite residual; an indeterminate one has no point or force (NaN).
+    assert math.isfinite(e.residual), e
+    if e.determinate:
+        assert _all_finite([e.distance, e.point, e.force]), e
 
 
 # -- T42 primitives and the supervisor core ------------------------------------------------------

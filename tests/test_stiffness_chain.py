@@ -102,6 +102,12 @@ def test_contact_off_the_link_is_indeterminate():
         (dict(link=1.5), TypeError, "link"),
         (dict(friction="yes"), TypeError, "friction: expected a bool"),
         (dict(q=Q0), ValueError, "no joint displacement"),
+        # Angles within one turn: beyond it a value is a mistake (degrees, a bad reading), and
+        # near 1e300 the fit's squares overflow.
+        (dict(q=Q0 + 1e300), ValueError, r"q: expected values <= 6.283"),
+        (dict(q0=Q0 - 7.0), ValueError, r"q0: expected values >= -6.283"),
+        # Stiffnesses 300 decades apart weigh the fit beyond float range.
+        (dict(stiffness=[1e-300, 1, 1, 1]), ValueError, "link_lengths, stiffness: the fit's residual overflows"),
     ],
 )
 def test_bad_inputs_say_what_was_wrong(kwargs, error, match):
