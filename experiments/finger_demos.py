@@ -93,12 +93,12 @@ def demo_tasks(
     tasks = []
     for demo in ("cup_localisation", "obstacle_avoidance"):
         for kind in estimators:
-            variants = (False, True) if demo == "obstacle_avoidance" and kind in side_only else (False,)
-            for variant in variants:
+            runs = (False, True) if demo == "obstacle_avoidance" and kind in side_only else (False,)
+            for reports_side_only in runs:
                 for i in range(0, len(placements[demo]), chunk):
                     trials = placements[demo][i : i + chunk]
-                    key = f"demo_{demo}_{kind}{'_side_only' if variant else ''}_{i:05d}"
-                    args = (demo, station_scenario, kind, knowledge, variant, trials)
+                    key = f"demo_{demo}_{kind}{'_side_only' if reports_side_only else ''}_{i:05d}"
+                    args = (demo, station_scenario, kind, knowledge, reports_side_only, trials)
                     tasks.append(Task(key, args, weight=len(trials)))
     return tasks
 
@@ -152,9 +152,9 @@ def run_finger_demos(
     as_index(chunk, "chunk", 1, 100000)
     settings = settings or SweepSettings()
     estimators = list(estimators)
-    for kind in (*estimators, *side_only):
-        if kind not in ESTIMATOR_KINDS:
-            raise ValueError(f"estimators, side_only: expected kinds from {ESTIMATOR_KINDS}, got {kind!r}")
+    for asked in (*estimators, *side_only):
+        if asked not in ESTIMATOR_KINDS:
+            raise ValueError(f"estimators, side_only: expected kinds from {ESTIMATOR_KINDS}, got {asked!r}")
     folder = Path(out_dir) / "chunks"
     if "empirical_cosine" in estimators and classifier is None:
         classifier = train_empirical_classifier(station_scenario, seed, folder, settings=settings)
@@ -171,11 +171,11 @@ def run_finger_demos(
     run_sweep(demo_job, tasks, store, settings, desc="demo trials", unit="trial")
     outcomes: dict = {}
     for task in tasks:  # in a fixed order: the summaries' means do not depend on where jobs ran
-        demo, _, kind, _, variant, trials = task.args
+        demo, _, kind, _, reports_side_only, trials = task.args
         saved = store.read(task.key)
         if saved.arrays["index"].tolist() != [p.index for p in trials]:
             raise ResumeMismatch(f"{store.path(task.key)}: holds other trials than this run plans")
-        key = f"{kind}_side_only" if variant else kind
+        key = f"{kind}_side_only" if reports_side_only else kind
         outcomes.setdefault(demo, {}).setdefault(key, []).extend(saved.info["outcomes"])
     demos_seconds = time.perf_counter() - started
     results: dict[str, Any] = {
@@ -184,10 +184,10 @@ def run_finger_demos(
     }
     if record:
         out = Path(out_dir)
-        kind = "model_based" if "model_based" in estimators else estimators[0]
+        recorded = "model_based" if "model_based" in estimators else estimators[0]
         for demo in ("obstacle_avoidance", "cup_localisation"):
             if placements[demo]:
-                record_demo_html(out / f"{demo}.html", demo, station_scenario, kind, knowledge, placements[demo][0])
+                record_demo_html(out / f"{demo}.html", demo, station_scenario, recorded, knowledge, placements[demo][0])
     results["timing"] = {
         "trials": sum(t.weight for t in tasks),
         "wall_time_s": demos_seconds,

@@ -235,8 +235,8 @@ class ProbingSupervisor(LeafSystem):
         start = self.State(np.zeros(len(self.State.get_fields())))
         start.phase = Phase.BASELINE
         start.posture = start.posture_target = as_vector(posture, "posture", 4)
-        for name, value in (initial or {}).items():
-            setattr(start, name, value)
+        for field, value in (initial or {}).items():
+            setattr(start, field, value)
         self._q_port = self.DeclareVectorInputPort("joint_positions_measured", 4)
         self._pose_port = self.DeclareAbstractInputPort("hand_pose_measured", AbstractValue.Make(RigidTransform()))
         self._report_port = self.DeclareVectorInputPort("contact_report", len(ContactReport.get_fields()))
