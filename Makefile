@@ -41,7 +41,8 @@ format: $(STAMP)
 
 # pyright in basic mode on the library packages ([tool.pyright] in pyproject.toml). The folders are
 # installed as contactkit.<name> (package-dir), which pyright cannot follow through the editable
-# install's import hook, so build/pyright/contactkit/<name> links them under the package name.
+# install's import hook, so build/pyright/contactkit/<name> links them under the package name, and
+# pyright checks the files through those links (its messages name build/pyright/contactkit/...).
 # The pyright wheel bundles its checker and Node.js comes as a wheel: it runs offline. The variable
 # stops its look-up of a newer release on PyPI.
 PACKAGES := common models estimators controllers systems experiments

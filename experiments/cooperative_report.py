@@ -6,12 +6,20 @@ completions, how far the box slid along the plate, commanded rotation speeds, pl
 in it is computed from the run and the scenario.
 """
 
+from __future__ import annotations
+
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from contactkit.common.files import save_figure_atomic, write_text_atomic
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from contactkit.experiments.cooperative_grasp import CooperativeGraspScenario, TrialSpec
 
 METHODS = ("sp", "ep")
 AXES = ("x", "y", "z")
@@ -87,11 +95,11 @@ PAPER_SPARC_RATIO_EP_SP = (0.85, 0.99, 1.02)
 PAPER_EP_FASTER = "7/10"  # Section IV-B1, test phase
 
 
-def _group(spec) -> str:
+def _group(spec: TrialSpec) -> str:
     return f"{spec.experiment} {spec.task} {spec.method}"
 
 
-def trial_statistics(results) -> dict:
+def trial_statistics(results: Sequence[tuple[TrialSpec, dict]]) -> dict:
     """Per "experiment task method" group: trials arrived/total, mean slide of the box along the
     plate (m) and mean commanded |ω| (rad/s); overall: solver failures, mean placement error (m),
     and the paired pick-and-place times (SP, EP) per subject."""
@@ -120,7 +128,9 @@ def _vec(values):
     return "[" + ", ".join("-" if v is None else f"{v:.3f}" for v in values) + "]"
 
 
-def write_report(summary: dict, stats: dict, scenario, out_dir: Path, wall_time: float) -> Path:
+def write_report(
+    summary: dict, stats: dict, scenario: CooperativeGraspScenario, out_dir: Path, wall_time: float
+) -> Path:
     """report.md: the paper's Tables I-II beside ours, our other measurements, and where and why
     they differ (`scenario` is the CooperativeGraspScenario that was run)."""
     lines = [
@@ -290,7 +300,7 @@ def over_seeds_markdown(over: dict, seeds: list[int]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def differences(summary: dict, stats: dict, scenario) -> str:
+def differences(summary: dict, stats: dict, scenario: CooperativeGraspScenario) -> str:
     """The paragraph on where and why our figures differ from the paper's, with our numbers."""
     ch, pp = summary["characterization"], summary["pick_and_place"]
     if not all(axis in ch and set(ch[axis]) == set(METHODS) for axis in AXES) or set(pp) != set(METHODS):
@@ -396,7 +406,7 @@ The paper gives no plate size, f_min/f_max, friction or F/T filter; ours are doc
 scenario and set the absolute values."""
 
 
-def plot_trajectories(results, out_dir: Path) -> list[Path]:
+def plot_trajectories(results: Sequence[tuple[TrialSpec, dict]], out_dir: Path) -> list[Path]:
     """Figs. 5-6 (task ii, SP and EP: x, y, z of the plate over time, 5 trials) and the pick-and-place."""
     import matplotlib.pyplot as plt
 

@@ -14,11 +14,14 @@ from contactkit.models import shadow_finger
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
+    from pathlib import Path
 
     from numpy.typing import ArrayLike
     from pydrake.geometry import Meshcat
 
-    from contactkit.experiments.finger_locations import ContactLocation
+    from contactkit.estimators.chain import CompliantChain
+    from contactkit.experiments.finger_contact import FingerContactScenario
+    from contactkit.experiments.finger_locations import ContactBins, ContactLocation
     from contactkit.experiments.finger_protocol import CollisionRecord
     from contactkit.experiments.force_gauge import ForceGaugeResult
 
@@ -199,7 +202,9 @@ def draw_closed_form_estimates(
         drawing.draw(t, X_WB, closed_form_estimate(q, record.q_rest, stiffness, None), truth_W)
 
 
-def record_collision_html(path, scenario, location, stiffness):
+def record_collision_html(
+    path: Path, scenario: FingerContactScenario, location: ContactLocation, stiffness: ArrayLike
+) -> CollisionRecord:
     """Runs one collision at `location` with Meshcat recording, the closed form's estimate with
     `stiffness` (the identified one, N·m/rad) drawn beside the true contact, and saves the
     self-contained HTML; returns the collision's record."""
@@ -287,18 +292,21 @@ def differences(results: dict, slid: float, gauge: ForceGaugeResult) -> str:
 
 
 def write_report(
-    out,
-    scenario,
-    geometry,
-    locations,
-    bins,
-    records,
-    results,
-    gauge,
-    timing,
+    out: Path,
+    scenario: FingerContactScenario,
+    geometry: CompliantChain,
+    locations: list[ContactLocation],
+    bins: ContactBins,
+    records: Sequence[CollisionRecord],
+    results: dict,
+    gauge: ForceGaugeResult,
+    timing: dict,
     record_meshcat: bool = False,
     extra_markdown: str = "",
 ) -> None:
+    """Writes the figures (locations and bins, displacement clusters, a confusion matrix per
+    method) and report.md (the paper's tables beside ours) into `out`; with `record_meshcat`
+    also a recorded collision at the fifth location, and `extra_markdown` (the demos) at the end."""
     _plot_locations(out / "locations_and_bins.png", geometry, locations, bins)
     _plot_clusters(out / "displacement_clusters.png", records)
     for key, value in results.items():

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
 
     from pydrake.geometry import Meshcat
 
+    from contactkit.experiments.mode_detection import ModeDetectionScenario
     from contactkit.systems.mode_oracle import OracleThresholds
 
 VARIANTS = tuple(VARIANT_FINGERS)  # LPLD, SPLD, LPSD: their order numbers the random streams
@@ -145,7 +146,7 @@ _RUNNERS = threading.local()
 
 
 def worker_runner(
-    scenario,
+    scenario: ModeDetectionScenario,
     variant: str,
     obj: str,
     *,
@@ -178,7 +179,9 @@ def worker_runner(
     return cache[key]
 
 
-def record_episode(scenario, model: Any, variant: str, obj: str, episode: int, path: Path, meshcat: Meshcat) -> dict:
+def record_episode(
+    scenario: ModeDetectionScenario, model: Any, variant: str, obj: str, episode: int, path: Path, meshcat: Meshcat
+) -> dict:
     """Runs one supervised episode with the online classifier, recorded in `meshcat`, and saves
     the recording as a self-contained HTML file (written atomically); returns the episode."""
     config = dataclasses.replace(scenario.station, variant=variant, object=obj)

@@ -28,6 +28,8 @@ from contactkit.systems.mode_labeller import MODES
 if TYPE_CHECKING:
     from typing import Any
 
+    from contactkit.experiments.mode_detection import ModeDetectionScenario
+
 
 EPISODES_SCHEMA = "contactkit.t42_episode_chunk"
 EPISODES_VERSION = 2  # 2: with the ablation, the ground truth's arrays beside the samples
@@ -37,7 +39,7 @@ SUPERVISED_VERSION = 1
 SUPERVISOR_FIRST_EPISODE = 900_000
 
 
-def task_quotas(scenario, fraction: float) -> list:
+def task_quotas(scenario: ModeDetectionScenario, fraction: float) -> list:
     """[(variant, object, {mode: count})] for every collection task, quotas scaled by fraction."""
     as_scalar(fraction, "fraction", low=0.0, high=1.0, low_inclusive=False)
     tasks = []
@@ -78,7 +80,7 @@ def next_batch(need: dict, detected: dict, episodes: int, first: int, largest: i
     return int(min(max(np.ceil(wanted), 2), largest, episodes))
 
 
-def episode_job(scenario, variant: str, obj: str, episodes: list[int]) -> Chunk:
+def episode_job(scenario: ModeDetectionScenario, variant: str, obj: str, episodes: list[int]) -> Chunk:
     """Runs `episodes` of (variant, object); the chunk holds every labelled sample, and with
     `scenario.ablation` the ground truth of the same episodes (`ground_truth_columns`)."""
     runner = worker_runner(scenario, variant, obj, oracle=scenario.oracle if scenario.ablation else None)
@@ -166,7 +168,7 @@ class Collection:
         return arrays
 
 
-def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Collection:
+def collect(scenario: ModeDetectionScenario, folder: Path, settings: SweepSettings | None = None) -> Collection:
     """Runs every task of `scenario` (quotas times `scenario.fraction`) until its quotas are met
     or it has run `scenario.max_episodes`, saving the chunks in `folder` (and reusing the ones
     already there). A task stopped by the budget keeps what it found: its stats say per mode
@@ -235,7 +237,9 @@ def collect(scenario, folder: Path, settings: SweepSettings | None = None) -> Co
     return Collection(store, selection, stats, oracle_selection, oracle_stats)
 
 
-def supervised_job(scenario, model: Any, model_tag: str, variant: str, obj: str, episode: int) -> Chunk:
+def supervised_job(
+    scenario: ModeDetectionScenario, model: Any, model_tag: str, variant: str, obj: str, episode: int
+) -> Chunk:
     """One test episode without and with the supervisor (same seed): did each drop?"""
     key = episode_key(variant, obj, episode)
     plain = worker_runner(scenario, variant, obj, model=model, model_tag=model_tag)
@@ -245,7 +249,7 @@ def supervised_job(scenario, model: Any, model_tag: str, variant: str, obj: str,
 
 
 def supervisor_trial(
-    scenario, model: Any, model_tag: str, episodes: int, folder: Path, settings: SweepSettings
+    scenario: ModeDetectionScenario, model: Any, model_tag: str, episodes: int, folder: Path, settings: SweepSettings
 ) -> dict:
     """Replays the same test episodes (same seeds) with and without the supervisor; counts drops."""
     store = scenario_chunks(folder, scenario, schema=SUPERVISED_SCHEMA, version=SUPERVISED_VERSION)

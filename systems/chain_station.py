@@ -418,7 +418,7 @@ def MakeCompliantChainStation(
         from contactkit.systems.hardware_stations import MakeChainHardwareStation
 
         # The checker names this module `systems.*` and the callee's annotation `contactkit.systems.*`.
-        return MakeChainHardwareStation(scenario, meshcat, lcm)  # pyright: ignore[reportArgumentType]
+        return MakeChainHardwareStation(scenario, meshcat, lcm)
     as_scalar(scenario.plant_config.time_step, "scenario.plant_config.time_step", low=0.0, low_inclusive=False)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)

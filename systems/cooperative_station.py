@@ -195,7 +195,7 @@ def MakeCooperativeStation(
         from contactkit.systems.hardware_stations import MakeCooperativeHardwareStation
 
         # The checker names this module `systems.*` and the callee's annotation `contactkit.systems.*`.
-        return MakeCooperativeHardwareStation(scenario, meshcat, lcm)  # pyright: ignore[reportArgumentType]
+        return MakeCooperativeHardwareStation(scenario, meshcat, lcm)
     check_choice(scenario.method, "scenario.method", ("sp", "ep"))
     check_choice(scenario.box, "scenario.box", tuple(BOXES))
     check_choice(scenario.person, "scenario.person", PERSON_MODELS)

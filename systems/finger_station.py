@@ -242,7 +242,7 @@ def MakeFingerStation(
         from contactkit.systems.hardware_stations import MakeFingerHardwareStation
 
         # The checker names this module `systems.*` and the callee's annotation `contactkit.systems.*`.
-        return MakeFingerHardwareStation(scenario, meshcat, lcm)  # pyright: ignore[reportArgumentType]
+        return MakeFingerHardwareStation(scenario, meshcat, lcm)
     as_scalar(scenario.time_step, "scenario.time_step", low=0.0, low_inclusive=False)
     as_scalar(scenario.damping_ratio, "scenario.damping_ratio", low=0.0)
     chain = chain_station_scenario(scenario)
