@@ -7,12 +7,12 @@ events themselves are declared from offset 0 and the update at t = 0 does nothin
 periodic event at offset + k·period, and with offset = period those times differ by an ulp from
 the k·period of every other system at the same rate at about a quarter of the ticks (at 250 Hz), so
 the estimator would update just before or just after the encoder it reads, its latency changing
-from tick to tick. The hand pose,
-where declared, may be left unconnected: the chain's base is then fixed, at the world's origin.
+from tick to tick. The hand pose, where declared, may be left unconnected: the chain's base is
+then fixed, at the world's origin.
 
 The estimate lives in discrete state as `ContactEstimate.to_vector()` and the abstract output is
 rebuilt from it: an abstract state would be deep-copied by Drake on every unrestricted update, which
-cost 200 µs per update. The vector itself is the `contact_estimate_vector` output, a state output
+costs more than a closed-form update itself. The vector itself is the `contact_estimate_vector` output, a state output
 port (computed by Drake, no Python call), for loggers. Subclasses declare their own tracking state
 and one periodic update.
 

@@ -210,7 +210,7 @@ def _mean_std(values) -> dict:
 
 
 def summarize(results: Sequence[tuple[TrialSpec, dict]]) -> dict:
-    """metrics.json, shaped as issue 4 asks: Table I per axis and method; Table II and the extras."""
+    """metrics.json: Table I per axis and method; Table II per method with SPARC per axis and drops."""
     out = {"characterization": {}, "pick_and_place": {}}
     for axis in AXES:
         out["characterization"][axis] = {}

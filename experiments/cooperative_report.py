@@ -1,6 +1,6 @@
 """The cooperative-grasp report: report.md with the paper's Tables I-II beside ours, and the figures.
 
-`trial_statistics` gathers what the report says beyond metrics.json (whose shape issue 4 fixes):
+`trial_statistics` gathers what the report says beyond metrics.json (`cooperative_grasp.summarize`):
 completions, how far the box slid along the plate, commanded rotation speeds, placement error.
 `differences` is the paragraph on where and why our figures differ from the paper's; every number
 in it is computed from the run and the scenario.

@@ -75,7 +75,7 @@ class FingerContactScenario:
         jobs: worker processes (the machine's 2 cores).
         chunk: collisions per work item (one station build each).
         avoidance_trials: random pole placements of the obstacle-avoidance demo, per estimator
-            (50, issue 3).
+            (50; the paper shows one run of each demo, Fig. 9, and gives no count).
         cup_trials: random cup placements of the cup-localisation demo, per estimator (20).
         export_logs: a folder to also write every collision to as a joint log for `contactkit
             estimate` (`collision_logs.export_collision_logs`); empty: none.
