@@ -153,11 +153,6 @@ def _unit(v: np.ndarray, what: str) -> np.ndarray:
     return v / norm
 
 
-def _planar_angle(x_from: np.ndarray, x_to: np.ndarray, z: np.ndarray) -> float:
-    """The angle (rad) from unit vector x_from to x_to about the unit axis z (both ⟂ z)."""
-    return math.atan2(float(np.cross(x_from, x_to) @ z), float(x_from @ x_to))
-
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class CompliantChain:
     """A planar compliant serial chain (frames and angles as in the module docstring).
