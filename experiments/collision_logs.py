@@ -28,13 +28,14 @@ if TYPE_CHECKING:
     from contactkit.experiments.finger_protocol import CollisionRecord
 
 POSE_COLUMNS = ("x", "y", "theta")
+NO_LINK = -2  # the `true_link` of a log whose collision touched nothing (-1 is the forearm)
 
 
 def collision_log_columns(record: CollisionRecord) -> dict[str, np.ndarray]:
     """The log columns of one `CollisionRecord`."""
     n = len(record.t)
     truth_B = np.array([to_frame(pose, p[:2]) for pose, p in zip(record.hand_pose, record.true_point_W_trajectory)])  # pyright: ignore[reportArgumentType]
-    link = -2 if record.true_link is None else record.true_link
+    link = NO_LINK if record.true_link is None else record.true_link
     return {
         "t": record.t,
         **dict(zip(shadow_finger.JOINT_NAMES, record.q.T)),

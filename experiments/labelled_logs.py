@@ -40,6 +40,7 @@ import numpy as np
 
 from contactkit.common.joint_log import JointLogError, read_joint_log
 from contactkit.common.planar import from_frame
+from contactkit.experiments.collision_logs import NO_LINK
 from contactkit.experiments.finger_dataset import save_collisions
 from contactkit.experiments.finger_protocol import CollisionRecord, CollisionTrial
 
@@ -51,7 +52,6 @@ if TYPE_CHECKING:
 
 SPLITS = ("train", "test", "demo")
 CONTACT_COLUMNS = ("true_link", "true_x", "true_y")  # what a contact location's log must carry
-NO_LINK = -2  # true_link of a log without contact (as --export-logs writes it)
 
 
 class LabelError(ValueError):
@@ -157,7 +157,7 @@ def labelled_record(
                 f"carries its contact ({', '.join(CONTACT_COLUMNS)}: the link, the point in B)"
             )
     link = int(truth["true_link"][-1]) if "true_link" in truth and np.isfinite(truth["true_link"][-1]) else NO_LINK
-    if not -2 <= link < len(joints):
+    if not NO_LINK <= link < len(joints):
         raise LabelError(f"{log.path}: row {n}, column 'true_link': {link} is not a link of the {len(joints)} joints")
     if "true_x" in truth and "true_y" in truth:
         points_B = np.column_stack([truth["true_x"], truth["true_y"]])
