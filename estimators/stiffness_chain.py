@@ -258,17 +258,17 @@ class StiffnessChainEstimator(ContactEstimatorSystem):
 
     def __init__(
         self,
-        q_rest,
-        link_lengths,
-        stiffness,
+        q_rest: ArrayLike,
+        link_lengths: ArrayLike,
+        stiffness: ArrayLike,
         rate: float,
-        link=None,
-        friction=False,
+        link: int | None = None,
+        friction: bool = False,
         onset_threshold: float = np.deg2rad(2.0),
         displacement_tolerance: float = np.deg2rad(1.0),
-        joint_signs=None,
-        joint_offsets=None,
-    ):
+        joint_signs: ArrayLike | None = None,
+        joint_offsets: ArrayLike | None = None,
+    ) -> None:
         lengths = as_positive_vector(link_lengths, "link_lengths")
         if not isinstance(friction, (bool, np.bool_)):
             raise TypeError(f"friction: expected a bool, got {friction!r}")

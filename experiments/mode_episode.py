@@ -32,12 +32,14 @@ from contactkit.systems.t42_station import (
 )
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
     from typing import Any
 
     from pydrake.geometry import Meshcat
 
     from contactkit.experiments.mode_detection import ModeDetectionScenario
     from contactkit.systems.mode_oracle import OracleThresholds
+    from contactkit.systems.t42_mode_diagram import SupervisorConfig
 
 VARIANTS = tuple(VARIANT_FINGERS)  # LPLD, SPLD, LPSD: their order numbers the random streams
 
@@ -60,12 +62,12 @@ class EpisodeRunner:
         station_scenario: T42StationScenario,
         pmp_speed: float,
         rules: LabelRules,
-        classifier=None,
-        feature_indices=None,
-        supervisor=None,
-        meshcat=None,
-        oracle=None,
-    ):
+        classifier: Any = None,
+        feature_indices: Sequence[int] | None = None,
+        supervisor: SupervisorConfig | None = None,
+        meshcat: Meshcat | None = None,
+        oracle: OracleThresholds | None = None,
+    ) -> None:
         self.scenario = station_scenario
         self.rules = rules
         self.supervised = supervisor is not None
