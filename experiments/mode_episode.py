@@ -32,11 +32,14 @@ from contactkit.systems.t42_station import (
 )
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
     from typing import Any
 
     from pydrake.geometry import Meshcat
 
+    from contactkit.experiments.mode_detection import ModeDetectionScenario
     from contactkit.systems.mode_oracle import OracleThresholds
+    from contactkit.systems.t42_mode_diagram import SupervisorConfig
 
 VARIANTS = tuple(VARIANT_FINGERS)  # LPLD, SPLD, LPSD: their order numbers the random streams
 
@@ -59,12 +62,12 @@ class EpisodeRunner:
         station_scenario: T42StationScenario,
         pmp_speed: float,
         rules: LabelRules,
-        classifier=None,
-        feature_indices=None,
-        supervisor=None,
-        meshcat=None,
-        oracle=None,
-    ):
+        classifier: Any = None,
+        feature_indices: Sequence[int] | None = None,
+        supervisor: SupervisorConfig | None = None,
+        meshcat: Meshcat | None = None,
+        oracle: OracleThresholds | None = None,
+    ) -> None:
         self.scenario = station_scenario
         self.rules = rules
         self.supervised = supervisor is not None
@@ -145,7 +148,7 @@ _RUNNERS = threading.local()
 
 
 def worker_runner(
-    scenario,
+    scenario: ModeDetectionScenario,
     variant: str,
     obj: str,
     *,
@@ -178,7 +181,9 @@ def worker_runner(
     return cache[key]
 
 
-def record_episode(scenario, model: Any, variant: str, obj: str, episode: int, path: Path, meshcat: Meshcat) -> dict:
+def record_episode(
+    scenario: ModeDetectionScenario, model: Any, variant: str, obj: str, episode: int, path: Path, meshcat: Meshcat
+) -> dict:
     """Runs one supervised episode with the online classifier, recorded in `meshcat`, and saves
     the recording as a self-contained HTML file (written atomically); returns the episode."""
     config = dataclasses.replace(scenario.station, variant=variant, object=obj)
