@@ -15,6 +15,7 @@ configuration at zero velocity and the `input_fault` flag is raised until a fini
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -88,15 +89,17 @@ def saturate_spatial_velocity(V: ArrayLike, max_linear_speed: float, max_angular
 def saturate_spatial_velocity_unchecked(V: ArrayLike, max_linear_speed: float, max_angular_speed: float) -> np.ndarray:
     """`saturate_spatial_velocity` without the argument checks (finite V, limits >= 0)."""
     V = np.array(V, dtype=float)
-    for part, limit in ((slice(0, 3), max_angular_speed), (slice(3, 6), max_linear_speed)):
-        with np.errstate(over="ignore"):
-            speed = np.linalg.norm(V[part])
+    w, v = V[:3], V[3:]  # views: scaling them scales V
+    # The speeds as np.linalg.norm computes them (the root of the dot product), under one errstate.
+    with np.errstate(over="ignore"):
+        speeds = (math.sqrt(w.dot(w)), math.sqrt(v.dot(v)))
+    for part, speed, limit in ((w, speeds[0], max_angular_speed), (v, speeds[1], max_linear_speed)):
         if speed > limit:
-            if np.isfinite(speed):
-                V[part] *= limit / speed
+            if math.isfinite(speed):
+                part *= limit / speed
             else:  # the squares overflowed: scale by the largest component first
-                direction = V[part] / np.max(np.abs(V[part]))
-                V[part] = direction * (limit / np.linalg.norm(direction))
+                direction = part / np.max(np.abs(part))
+                part[:] = direction * (limit / np.linalg.norm(direction))
     return V
 
 
@@ -221,5 +224,6 @@ class DifferentialIkVelocityIntegrator(LeafSystem):
     def _hold(self, context, output):
         x = context.get_discrete_state(self._state).get_value()
         n = self._n
-        q = x[:n] + (context.get_time() - x[2 * n]) * x[n : 2 * n]
-        output.SetFromVector(np.concatenate([q, x[n : 2 * n]]))
+        qv = x[: 2 * n].copy()
+        qv[:n] += (context.get_time() - x[2 * n]) * x[n : 2 * n]
+        output.SetFromVector(qv)
