@@ -175,14 +175,19 @@ BASE_FIELDS = [
 BASE_BLOCKS = {"rest": 4, "V": 6, "posture": 4, "posture_target": 4}
 
 
+# B's origin in H (m): where the hand's commanded velocity is referred to B.
+P_HB = X_HB.translation()
+
+
 class Measurement(NamedTuple):
     """One update's inputs: encoders (rad), B's planar pose (m, rad), the hand pose X_WH, the
-    contact report."""
+    contact report, and B's offset from H in the world (m, 3), R_WH·p_HB."""
 
     q: np.ndarray
     pose: np.ndarray
     X_WH: RigidTransform
     report: ContactReport  # pyright: ignore[reportInvalidTypeForm]
+    p_HB_W: np.ndarray
 
 
 class ProbingSupervisor(LeafSystem):
@@ -349,13 +354,15 @@ class ProbingSupervisor(LeafSystem):
 
     # -- the update -----------------------------------------------------------------------------------
     def _update(self, context, discrete_state):
-        q = np.array(self._q_port.Eval(context), dtype=float)
+        q = np.asarray(self._q_port.Eval(context), dtype=float)  # Eval returns a copy
         X_WH = self._pose_port.Eval(context)
-        report = ContactReport(np.array(self._report_port.Eval(context), dtype=float))
+        M_WH = X_WH.GetAsMatrix34()  # pyright: ignore[reportAttributeAccessIssue]
+        report = ContactReport(np.asarray(self._report_port.Eval(context), dtype=float))
         x = context.get_discrete_state(self._x).CopyToVector()
         s = self.State(x)
-        if np.isfinite(q).all() and np.isfinite(X_WH.GetAsMatrix34()).all() and is_finite_report(report):  # pyright: ignore[reportAttributeAccessIssue]
-            V = self._step(s, Measurement(q, planar_pose(X_WH, X_HB), X_WH, report), context.get_time())  # pyright: ignore[reportArgumentType]
+        if np.isfinite(q).all() and np.isfinite(M_WH).all() and is_finite_report(report):
+            m = Measurement(q, planar_pose(X_WH, X_HB), X_WH, report, M_WH[:, :3] @ P_HB)  # pyright: ignore[reportArgumentType]
+            V = self._step(s, m, context.get_time())
             s.V = 0.0 if V is None else V
             s.input_fault = 0.0
         else:
@@ -436,7 +443,7 @@ class ProbingSupervisor(LeafSystem):
         return velocity_toward_unchecked(
             m.pose,
             (target_xy[0], target_xy[1], heading),
-            m.X_WH.rotation().matrix() @ X_HB.translation(),  # p_HB_W: B's offset from H, in the world  # pyright: ignore[reportOperatorIssue]
+            m.p_HB_W,
             speed,
             self.config.position_gain,
             MAX_ANGULAR_SPEED,
