@@ -222,7 +222,7 @@ class DifferentialIkVelocityIntegrator(LeafSystem):
         discrete_state.get_mutable_vector(self._state).SetFromVector(np.concatenate([q, v_next, [t, 0.0]]))
 
     def _hold(self, context, output):
-        x = context.get_discrete_state(self._state).get_value()
+        x = context.get_discrete_state_vector().get_value()
         n = self._n
         qv = x[: 2 * n].copy()
         qv[:n] += (context.get_time() - x[2 * n]) * x[n : 2 * n]

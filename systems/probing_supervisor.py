@@ -254,7 +254,9 @@ class ProbingSupervisor(LeafSystem):
         self._rearm_out = self._declare_slice_output("estimator_rearm", slice(fields["rearm"], fields["rearm"] + 1))
         self._rest_out = self._declare_slice_output("rest_posture_measured", blocks["rest"])
         self._phase_out = self._declare_slice_output("phase", slice(fields["phase"], fields["phase"] + 1))
-        self._state_out = self._declare_slice_output("state", slice(0, len(fields)))
+        # The whole vector: a state output port, copied by Drake without a Python call (the
+        # ground-truth recorder reads it at every plant step).
+        self._state_out = self.DeclareStateOutputPort("state", self._x)
         self._fault_out = self._declare_slice_output(
             "input_fault", slice(fields["input_fault"], fields["input_fault"] + 1)
         )
