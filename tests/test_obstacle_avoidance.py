@@ -93,6 +93,18 @@ def test_saturation_scales_each_part_by_its_limit_even_for_huge_values():
         saturate_spatial_velocity(np.zeros(6), -1.0, 0.5)
 
 
+def test_saturation_scales_by_the_euclidean_norm_bit_for_bit():
+    # Each part is scaled by limit / np.linalg.norm(part) when over its limit, else left alone.
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        V = rng.standard_normal(6) * 10.0 ** rng.uniform(-3.0, 2.0, 6)
+        out = saturate_spatial_velocity(V, 0.1, 0.5)
+        for part, limit in ((slice(0, 3), 0.5), (slice(3, 6), 0.1)):
+            speed = np.linalg.norm(V[part])
+            expected = V[part] * (limit / speed) if speed > limit else V[part]
+            assert out[part].tobytes() == expected.tobytes()
+
+
 def test_far_targets_give_constant_speed_towards_them():
     V = spatial_velocity_toward([0, 0, 0], [1.0, 0.0, 0.0], [0.213, 0, 0], 0.04)
     np.testing.assert_allclose(V, [0, 0, 0, 0.04, 0, 0], atol=1e-15)
