@@ -199,7 +199,11 @@ def run_protocol(
     specs = trial_specs(scenario) if specs is None else specs
     settings = settings or SweepSettings(jobs=scenario.jobs)
     store = scenario_chunks(Path(out_dir) / "trials", scenario, schema=TRIAL_SCHEMA, version=TRIAL_VERSION)
-    tasks = [Task(s.name, (s, scenario.timeout_factor)) for s in specs]
+    # A trial simulates about its settling time and the person's planned duration.
+    tasks = [
+        Task(s.name, (s, scenario.timeout_factor), cost=s.station.start_time + s.station.subject.duration)
+        for s in specs
+    ]
     run_sweep(trial_job, tasks, store, settings, desc="cooperative-grasp trials", unit="trial")
     return [(s, _trial_metrics(store.read(s.name))) for s in specs]
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import math
 import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -42,15 +43,21 @@ class ResumeMismatch(ValueError):
 class Task:
     """One unit of a sweep: `function(*args)` run somewhere, its result saved as chunk `key`.
 
-    `weight` is what the task adds to the progress bar (e.g. the collisions it runs)."""
+    `weight` is what the task adds to the progress bar (e.g. the collisions it runs). `cost` is
+    how long the task is expected to run, in any unit shared by the sweep's tasks (e.g. seconds
+    simulated): the tasks are started longest first, so that a long one does not run alone at the
+    end while the other workers idle. It orders the work only; the results do not depend on it."""
 
     key: str
     args: tuple
     weight: int = 1
+    cost: float = 1.0
 
     def __post_init__(self):
         if not isinstance(self.key, str) or not _KEY.match(self.key):
             raise ValueError(f"key: expected letters, digits and ._- only, got {self.key!r}")
+        if not (isinstance(self.cost, (int, float)) and math.isfinite(self.cost) and self.cost >= 0.0):
+            raise ValueError(f"cost: expected a finite number >= 0, got {self.cost!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -186,7 +193,8 @@ def run_sweep(
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
         raise ValueError("tasks: keys must be unique")
-    pending = [t for t in tasks if not store.done(t.key)]
+    # Longest first (a stable sort: tasks of equal cost keep their order).
+    pending = sorted((t for t in tasks if not store.done(t.key)), key=lambda t: -t.cost)
     total = sum(t.weight for t in tasks)
     with tqdm(total=total, desc=desc, unit=unit, disable=not settings.progress) as bar:
         bar.update(total - sum(t.weight for t in pending))
