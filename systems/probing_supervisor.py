@@ -175,14 +175,19 @@ BASE_FIELDS = [
 BASE_BLOCKS = {"rest": 4, "V": 6, "posture": 4, "posture_target": 4}
 
 
+# B's origin in H (m): where the hand's commanded velocity is referred to B.
+P_HB = X_HB.translation()
+
+
 class Measurement(NamedTuple):
     """One update's inputs: encoders (rad), B's planar pose (m, rad), the hand pose X_WH, the
-    contact report."""
+    contact report, and B's offset from H in the world (m, 3), R_WH·p_HB."""
 
     q: np.ndarray
     pose: np.ndarray
     X_WH: RigidTransform
     report: ContactReport  # pyright: ignore[reportInvalidTypeForm]
+    p_HB_W: np.ndarray
 
 
 class ProbingSupervisor(LeafSystem):
@@ -235,8 +240,8 @@ class ProbingSupervisor(LeafSystem):
         start = self.State(np.zeros(len(self.State.get_fields())))
         start.phase = Phase.BASELINE
         start.posture = start.posture_target = as_vector(posture, "posture", 4)
-        for name, value in (initial or {}).items():
-            setattr(start, name, value)
+        for field, value in (initial or {}).items():
+            setattr(start, field, value)
         self._q_port = self.DeclareVectorInputPort("joint_positions_measured", 4)
         self._pose_port = self.DeclareAbstractInputPort("hand_pose_measured", AbstractValue.Make(RigidTransform()))
         self._report_port = self.DeclareVectorInputPort("contact_report", len(ContactReport.get_fields()))
@@ -249,7 +254,9 @@ class ProbingSupervisor(LeafSystem):
         self._rearm_out = self._declare_slice_output("estimator_rearm", slice(fields["rearm"], fields["rearm"] + 1))
         self._rest_out = self._declare_slice_output("rest_posture_measured", blocks["rest"])
         self._phase_out = self._declare_slice_output("phase", slice(fields["phase"], fields["phase"] + 1))
-        self._state_out = self._declare_slice_output("state", slice(0, len(fields)))
+        # The whole vector: a state output port, copied by Drake without a Python call (the
+        # ground-truth recorder reads it at every plant step).
+        self._state_out = self.DeclareStateOutputPort("state", self._x)
         self._fault_out = self._declare_slice_output(
             "input_fault", slice(fields["input_fault"], fields["input_fault"] + 1)
         )
@@ -349,13 +356,15 @@ class ProbingSupervisor(LeafSystem):
 
     # -- the update -----------------------------------------------------------------------------------
     def _update(self, context, discrete_state):
-        q = np.array(self._q_port.Eval(context), dtype=float)
+        q = np.asarray(self._q_port.Eval(context), dtype=float)  # Eval returns a copy
         X_WH = self._pose_port.Eval(context)
-        report = ContactReport(np.array(self._report_port.Eval(context), dtype=float))
+        M_WH = X_WH.GetAsMatrix34()  # pyright: ignore[reportAttributeAccessIssue]
+        report = ContactReport(np.asarray(self._report_port.Eval(context), dtype=float))
         x = context.get_discrete_state(self._x).CopyToVector()
         s = self.State(x)
-        if np.isfinite(q).all() and np.isfinite(X_WH.GetAsMatrix34()).all() and is_finite_report(report):  # pyright: ignore[reportAttributeAccessIssue]
-            V = self._step(s, Measurement(q, planar_pose(X_WH, X_HB), X_WH, report), context.get_time())  # pyright: ignore[reportArgumentType]
+        if np.isfinite(q).all() and np.isfinite(M_WH).all() and is_finite_report(report):
+            m = Measurement(q, planar_pose(X_WH, X_HB), X_WH, report, M_WH[:, :3] @ P_HB)  # pyright: ignore[reportArgumentType]
+            V = self._step(s, m, context.get_time())
             s.V = 0.0 if V is None else V
             s.input_fault = 0.0
         else:
@@ -436,7 +445,7 @@ class ProbingSupervisor(LeafSystem):
         return velocity_toward_unchecked(
             m.pose,
             (target_xy[0], target_xy[1], heading),
-            m.X_WH.rotation().matrix() @ X_HB.translation(),  # p_HB_W: B's offset from H, in the world  # pyright: ignore[reportOperatorIssue]
+            m.p_HB_W,
             speed,
             self.config.position_gain,
             MAX_ANGULAR_SPEED,
