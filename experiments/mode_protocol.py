@@ -201,10 +201,15 @@ def collect(scenario: ModeDetectionScenario, folder: Path, settings: SweepSettin
             size = min(size, scenario.max_episodes - s["next"])
             planned = range(s["next"], s["next"] + size)
             s["next"] += size
+            # Expected simulated seconds per episode of this task so far: the sweep starts the
+            # longest jobs first (the order of the work only, not of the results).
+            finished = sum(s["ended"].values())
+            per_episode = s["sim_time"] / finished if finished else scenario.episode_time
             for i in range(0, size, scenario.job_episodes):
                 episodes = list(planned[i : i + scenario.job_episodes])
                 key = f"episodes_{v}_{o}_{episodes[0]:05d}-{episodes[-1]:05d}"
-                jobs.append(Task(key, (scenario, v, o, episodes), weight=len(episodes)))
+                cost = len(episodes) * per_episode
+                jobs.append(Task(key, (scenario, v, o, episodes), weight=len(episodes), cost=cost))
         run_sweep(episode_job, jobs, store, settings, desc=f"T42 episodes, round {round_number}", unit="episode")
         for job in jobs:
             _, v, o, _ = job.args
