@@ -34,11 +34,12 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from contactkit.common.validation import as_scalar, as_vector
+from contactkit.common.validation import as_matrix, as_scalar, as_vector
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -111,9 +112,24 @@ def relative_pose(frame_pose: ArrayLike, object_pose: ArrayLike) -> np.ndarray:
     """Object pose [x, y, angle] expressed in the frame of a marker pose [x, y, angle]."""
     f = as_vector(frame_pose, "frame_pose", 3)
     o = as_vector(object_pose, "object_pose", 3)
-    c, s = np.cos(f[2]), np.sin(f[2])
-    d = o[:2] - f[:2]
-    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], (o[2] - f[2] + np.pi) % (2 * np.pi) - np.pi])
+    return np.array(_relative_pose(f.tolist(), o.tolist()))
+
+
+# The labeller's per-frame arithmetic is on Python floats: on 3-vectors numpy's call overhead
+# is most of the cost. The operations and their order are numpy's (math.cos and math.sin give
+# numpy's values here; a mean over the frames adds them first to last, as numpy's mean over a
+# short leading axis does), so the labels are the same bit for bit.
+def _relative_pose(f, o) -> tuple:
+    c, s = math.cos(f[2]), math.sin(f[2])
+    dx, dy = o[0] - f[0], o[1] - f[1]
+    return (c * dx + s * dy, -s * dx + c * dy, (o[2] - f[2] + math.pi) % (2 * math.pi) - math.pi)
+
+
+def _mean(values) -> float:
+    total = values[0]
+    for value in values[1:]:
+        total = total + value
+    return total / len(values)
 
 
 class ModeSequence:
@@ -189,8 +205,13 @@ class ModeLabeller(ModeSequence):
         if pose[1] < self._initial_y - rules.drop_distance:
             return self._detect("drop", time, self._last_valid)
         self._last_valid = time
-        relative = np.array([relative_pose(fingertip_poses[side], pose) for side in sorted(fingertip_poses)])
-        self._history.append((time, pose, self._mean_relative(relative), relative))
+        tips = as_matrix([fingertip_poses[side] for side in sorted(fingertip_poses)], "fingertip_poses", None, 3)
+        o = pose.tolist()
+        relative = tuple(_relative_pose(f, o) for f in tips.tolist())
+        # Each frame's 5-frame means are taken once, when it arrives, over it and the 4 frames
+        # before it: the stuck and sliding rules look them up instead of averaging again.
+        position = (o[0], o[1])
+        self._history.append((time, position, self._mean_relative(relative), relative, self._mean_position(position)))
 
         def sliding():
             old = self._frame_at(time - rules.slide_time)
@@ -206,39 +227,47 @@ class ModeLabeller(ModeSequence):
     def _moving(self, time: float):
         """Whether the object moved stuck_motion or more over the last stuck_window (None
         while the history is shorter)."""
-        then = self._mean_position(time - self._rules.stuck_window)
-        if then is None:
+        then = self._frame_at(time - self._rules.stuck_window)
+        if then is None or then[4] is None:
             return None
-        return bool(np.linalg.norm(self._mean_position(time) - then) >= self._rules.stuck_motion)
+        (x, y), (x0, y0) = self._history[-1][4], then[4]
+        return bool(np.linalg.norm(np.array([x - x0, y - y0])) >= self._rules.stuck_motion)
 
-    def _sliding(self, before: np.ndarray, now: np.ndarray) -> bool:
-        """Whether, for a fingertip, the relative pose (rows [x, y, angle]) shifted without turning."""
+    def _sliding(self, before: tuple, now: tuple) -> bool:
+        """Whether, for a fingertip, the relative pose ([x, y, angle] per fingertip) shifted
+        without turning."""
         rules = self._rules
-        shift = np.linalg.norm(now[:, :2] - before[:, :2], axis=1)
-        turn = np.abs((now[:, 2] - before[:, 2] + np.pi) % (2 * np.pi) - np.pi)
-        return bool(np.any((shift > rules.slide_distance) & (turn < rules.slide_max_rotation)))
+        for (x0, y0, a0), (x, y, a) in zip(before, now):
+            dx, dy = x - x0, y - y0
+            turn = abs((a - a0 + math.pi) % (2 * math.pi) - math.pi)
+            if math.sqrt(dx * dx + dy * dy) > rules.slide_distance and turn < rules.slide_max_rotation:
+                return True
+        return False
 
-    def _mean_position(self, time: float, frames: int = 5):
-        """Mean object position of the `frames` stored frames ending at `time`, or None."""
-        older = [p[:2] for t, p, *_ in self._history if t <= time + 1e-9]
-        if len(older) < frames:
+    def _mean_position(self, position: tuple, frames: int = 5):
+        """Mean object position over the last `frames` frames ending with `position` (the
+        frame being stored), or None while fewer are stored."""
+        if len(self._history) < frames - 1:
             return None
-        return np.mean(older[-frames:], axis=0)
+        positions = [self._history[-k][1] for k in range(frames - 1, 0, -1)] + [position]
+        return _mean([p[0] for p in positions]), _mean([p[1] for p in positions])
 
-    def _mean_relative(self, relative: np.ndarray, frames: int = 5):
-        """Mean object pose relative to each fingertip (rows [x, y, angle], fingertips in name
+    def _mean_relative(self, relative: tuple, frames: int = 5):
+        """Mean object pose relative to each fingertip ([x, y, angle] per fingertip, in name
         order) over the last `frames` frames ending with `relative`, or None while fewer are
         stored: the camera's noise averaged as for stuck."""
         if len(self._history) < frames - 1:
             return None
-        poses = np.stack([self._history[-k][3] for k in range(frames - 1, 0, -1)] + [relative])
-        turn = (poses[:, :, 2] - relative[:, 2] + np.pi) % (2 * np.pi) - np.pi
-        return np.column_stack([poses[:, :, :2].mean(axis=0), relative[:, 2] + turn.mean(axis=0)])
+        poses = [self._history[-k][3] for k in range(frames - 1, 0, -1)] + [relative]
+        mean = []
+        for side, (_, _, angle) in enumerate(relative):
+            turn = [(p[side][2] - angle + math.pi) % (2 * math.pi) - math.pi for p in poses]
+            mean.append((_mean([p[side][0] for p in poses]), _mean([p[side][1] for p in poses]), angle + _mean(turn)))
+        return tuple(mean)
 
     def _frame_at(self, time: float):
         """The latest stored frame at or before `time`, or None if the history is shorter."""
-        best = None
-        for entry in self._history:
+        for entry in reversed(self._history):
             if entry[0] <= time + 1e-9:
-                best = entry
-        return best
+                return entry
+        return None
