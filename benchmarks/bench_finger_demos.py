@@ -38,7 +38,9 @@ from contactkit.systems.contact_adapter import ESTIMATOR_KINDS
 from contactkit.systems.finger_station import FingerStationScenario
 
 
-def per_trial(figures, placements_per_demo: int = 3):
+def demo_cases(placements_per_demo: int):
+    """(scenario, knowledge, demo, kind, placements) for every demo and estimator, with a small
+    empirical classifier (5 trials per location): what the per-trial figures need, quickly."""
     scenario = FingerStationScenario()
     with tempfile.TemporaryDirectory() as folder:
         classifier = train_empirical_classifier(
@@ -48,19 +50,24 @@ def per_trial(figures, placements_per_demo: int = 3):
     for demo in ("obstacle_avoidance", "cup_localisation"):
         placements = draw_placements(demo, 0, placements_per_demo, knowledge.geometry)
         for kind in ESTIMATOR_KINDS:
-            started = time.perf_counter()
-            runner = DemoTrialRunner(demo, scenario, kind, knowledge)
-            figures[f"{demo}_{kind}_build_s"] = time.perf_counter() - started
-            outcomes, cpu = [], []
-            for p in placements:
-                cpu_started = time.process_time()
-                outcomes.append(runner.run(p))
-                cpu.append(time.process_time() - cpu_started)
-            best = min(outcomes, key=lambda o: o["wall_time_s"])
-            figures[f"{demo}_{kind}_cpu_s_per_trial"] = float(np.mean(cpu))
-            figures[f"{demo}_{kind}_wall_s_per_trial"] = best["wall_time_s"]
-            figures[f"{demo}_{kind}_real_time_factor"] = best["sim_time_s"] / best["wall_time_s"]
-            figures[f"{demo}_{kind}_mean_wall_s_per_trial"] = float(np.mean([o["wall_time_s"] for o in outcomes]))
+            yield scenario, knowledge, demo, kind, placements
+
+
+def per_trial(figures, placements_per_demo: int = 3):
+    for scenario, knowledge, demo, kind, placements in demo_cases(placements_per_demo):
+        started = time.perf_counter()
+        runner = DemoTrialRunner(demo, scenario, kind, knowledge)
+        figures[f"{demo}_{kind}_build_s"] = time.perf_counter() - started
+        outcomes, cpu = [], []
+        for p in placements:
+            cpu_started = time.process_time()
+            outcomes.append(runner.run(p))
+            cpu.append(time.process_time() - cpu_started)
+        best = min(outcomes, key=lambda o: o["wall_time_s"])
+        figures[f"{demo}_{kind}_cpu_s_per_trial"] = float(np.mean(cpu))
+        figures[f"{demo}_{kind}_wall_s_per_trial"] = best["wall_time_s"]
+        figures[f"{demo}_{kind}_real_time_factor"] = best["sim_time_s"] / best["wall_time_s"]
+        figures[f"{demo}_{kind}_mean_wall_s_per_trial"] = float(np.mean([o["wall_time_s"] for o in outcomes]))
 
 
 # Which system a module's functions belong to (the first matching path fragment).
@@ -124,23 +131,15 @@ def system_split(stats: pstats.Stats) -> dict[str, float]:
 
 def profile_split(figures, placements_per_demo: int = 1):
     """Per demo and estimator: one trial's time per system under cProfile, in percent."""
-    scenario = FingerStationScenario()
-    with tempfile.TemporaryDirectory() as folder:
-        classifier = train_empirical_classifier(
-            scenario, 0, folder, per_location=5, no_contact=5, settings=SweepSettings(progress=False)
-        )
-    knowledge = finger_knowledge(sf.STIFFNESS, classifier)
-    for demo in ("obstacle_avoidance", "cup_localisation"):
-        placements = draw_placements(demo, 0, placements_per_demo, knowledge.geometry)
-        for kind in ESTIMATOR_KINDS:
-            runner = DemoTrialRunner(demo, scenario, kind, knowledge)
-            profiler = cProfile.Profile(time.process_time)  # CPU time: less disturbed by other processes
-            for p in placements:
-                profiler.runcall(runner.run, p)
-            split = system_split(pstats.Stats(profiler))
-            total = sum(split.values())
-            for system, seconds in sorted(split.items(), key=lambda item: -item[1]):
-                figures[f"{demo}_{kind}_profile_%_{system}"] = round(100.0 * seconds / total, 1)
+    for scenario, knowledge, demo, kind, placements in demo_cases(placements_per_demo):
+        runner = DemoTrialRunner(demo, scenario, kind, knowledge)
+        profiler = cProfile.Profile(time.process_time)  # CPU time: less disturbed by other processes
+        for p in placements:
+            profiler.runcall(runner.run, p)
+        split = system_split(pstats.Stats(profiler))
+        total = sum(split.values())
+        for system, seconds in sorted(split.items(), key=lambda item: -item[1]):
+            figures[f"{demo}_{kind}_profile_%_{system}"] = round(100.0 * seconds / total, 1)
 
 
 def suite(figures):
