@@ -124,7 +124,11 @@ def load_scenario(schema: type[T], path: str | Path | None = None, overrides: li
             hint = f"expected {expected}, got {text!r}" if expected else "no such field"
             raise ScenarioError(f"--set {key}={text}: {hint} ({err})") from err
         data = trial
-    return _typed(schema, data)
+    scenario = _typed(schema, data)
+    seed = getattr(scenario, "seed", 0)  # every random draw derives from it (common.random.rng_for)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ScenarioError(f"seed: expected a non-negative integer, got {seed!r}")
+    return scenario
 
 
 def scenario_to_dict(scenario: Any) -> dict:

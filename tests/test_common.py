@@ -111,3 +111,11 @@ def test_load_scenario_defaults_file_and_overrides(tmp_path):
     assert s.seed == 3 and s.inner.k == 4.0 and s.names == ["a"]
     with pytest.raises(ScenarioError, match=r"--set nope=1: no such field"):
         load_scenario(_Scenario, None, ["nope=1"])
+
+
+def test_load_scenario_refuses_a_negative_seed():
+    """A bad seed is a scenario error at load, before any simulation (it once surfaced in the station)."""
+    from contactkit.experiments.finger_contact import FingerContactScenario
+
+    with pytest.raises(ScenarioError, match=r"seed: expected a non-negative integer, got -1"):
+        load_scenario(FingerContactScenario, None, ["seed=-1"])
